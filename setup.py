@@ -9,11 +9,12 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "controllers", "controllers.*"]),
-    package_data={PACKAGE: ["scenarios/*.yaml"]},
+    package_data={PACKAGE: ["scenarios/*.yaml", "targets/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/scenarios", glob(f"{PACKAGE}/scenarios/*.yaml")),
+        (f"share/{PACKAGE}/targets", glob(f"{PACKAGE}/targets/*.urdf")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

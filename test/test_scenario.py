@@ -1,25 +1,41 @@
-"""Scenario loading and validation: defaults are the thesis tables, bad input names its key."""
+"""Scenario loading and validation: defaults are the thesis tables, bad input names its key.
+
+The capture scenarios name the packaged target ``zenit2``. Where that URDF is not (yet) in the
+package, `packaged_target` points the lookup at a placeholder in a temporary folder, so only
+the tests of the packaged file itself need the real one.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
 import pytest
 import yaml
 
+import tethered_net_sim.scenario as scenario_module
 from tethered_net_sim.scenario import (
+    CAPTURE_SCENARIOS,
+    DEPLOYMENT_SCENARIOS,
     SCENARIO_DIR,
+    ContactParams,
+    InitialConditions,
+    MetricsParams,
     NetParams,
     Scenario,
     ScenarioError,
+    TargetParams,
     available_scenarios,
     load_scenario,
     parse_override,
     scenario_from_dict,
     scenario_to_dict,
 )
+
+PACKAGED_TARGET_DIR = scenario_module.TARGET_DIR  # before any test points it elsewhere
+PLACEHOLDER_URDF = '<?xml version="1.0"?>\n<robot name="placeholder"><link name="base"/></robot>\n'
 
 THESIS_DEFAULTS = {
     "net": {
@@ -66,6 +82,44 @@ THESIS_DEFAULTS = {
     },
     "metrics": {"area_threshold": 0.8, "plane_z_m": -22.0, "plane_distance_m": 1.0},
 }
+"""The deployment keys: Tables 3.1/3.2 and the simulator settings, all written out in double.yaml."""
+
+CAPTURE_DEFAULTS = {
+    # capture criteria (section 4.1.2) and contact (assumptions: the thesis lists none)
+    "metrics": {"slip_area_increase": 0.05},
+    "contact": {
+        "stiffness_n_m": 1000.0,
+        "damping_n_s_m": 1.0,
+        "friction_coefficient": 0.3,
+        "net_node_radius_m": 0.01,
+        "corner_mass_radius_m": 0.0405,
+    },
+}
+ALL_DEFAULTS = {
+    section: {**THESIS_DEFAULTS.get(section, {}), **CAPTURE_DEFAULTS.get(section, {})}
+    for section in [*THESIS_DEFAULTS, *CAPTURE_DEFAULTS]
+}
+TARGET_DEFAULTS = {  # thesis Table 4.1 / section 4.1.3
+    "urdf": "zenit2",
+    "position_m": [1.1, -0.65, -23.95],
+    "orientation_rpy_deg": [0.0, 0.0, 90.0],
+    "velocity_m_s": [0.0, 0.0, 0.0],
+    "angular_velocity_rad_s": [0.0, 0.0, 0.0],
+}
+CAPTURE_DURATIONS_S = {"free": 30.0, "open_loop": 70.0, "pd": 60.0, "gain_scheduled": 120.0,
+                       "gain_scheduled_station_keeping": 120.0}
+CAPTURE_LAWS = {"free": "free", "open_loop": "open_loop", "pd": "pd", "gain_scheduled": "gain_scheduled",
+                "gain_scheduled_station_keeping": "gain_scheduled"}
+
+
+@pytest.fixture(autouse=True)
+def packaged_target(tmp_path_factory, monkeypatch):
+    """A placeholder ``zenit2.urdf`` if the package has none yet (never written into the package)."""
+    if (PACKAGED_TARGET_DIR / "zenit2.urdf").is_file():
+        return
+    folder = tmp_path_factory.mktemp("targets")
+    (folder / "zenit2.urdf").write_text(PLACEHOLDER_URDF, encoding="utf-8")
+    monkeypatch.setattr(scenario_module, "TARGET_DIR", folder)
 
 
 def write(tmp_path: Path, text: str, name: str = "case.yaml") -> Path:
@@ -77,8 +131,10 @@ def write(tmp_path: Path, text: str, name: str = "case.yaml") -> Path:
 def test_defaults_are_thesis_tables():
     data = scenario_to_dict(scenario_from_dict({}))
     assert data["configuration"] == "double"
-    for section, values in THESIS_DEFAULTS.items():
+    for section, values in ALL_DEFAULTS.items():
         assert data[section] == values, section
+    assert data["target"] is None and data["control"] is None
+    assert set(data) == {"name", "configuration", *ALL_DEFAULTS, "target", "control"}
 
 
 def test_empty_dict_and_empty_file_give_defaults(tmp_path):
@@ -245,15 +301,315 @@ def test_round_trip():
 
 def test_shipped_scenarios_load():
     names = available_scenarios()
-    assert names == ["center", "double", "none", "single"]
-    for name in names:
+    assert names == sorted([*DEPLOYMENT_SCENARIOS, *CAPTURE_SCENARIOS])
+    for name in DEPLOYMENT_SCENARIOS:
         s = load_scenario(name)
         assert s.configuration == name and s.name == name
+        assert s.target is None and s.control is None
         assert load_scenario(SCENARIO_DIR / f"{name}.yaml") == s
 
 
 def test_double_yaml_is_complete_and_default():
-    """double.yaml documents every key, so it must list them all, at their defaults."""
+    """double.yaml documents every deployment key, so it must list them all, at their defaults.
+
+    (The capture keys -- target, contact, control, metrics.slip_area_increase -- are written
+    out in the capture scenarios, see test_capture_yaml_is_complete.)
+    """
     raw = yaml.safe_load((SCENARIO_DIR / "double.yaml").read_text(encoding="utf-8"))
     assert {k: v for k, v in raw.items() if k in THESIS_DEFAULTS} == THESIS_DEFAULTS
     assert load_scenario("double") == Scenario()
+
+
+# --------------------------------------------------------------------------
+# Capture scenarios (thesis Chapter 4): target, contact, control
+
+
+def _without_none(value):
+    """Mapping entries whose value is None dropped, recursively (a YAML ``null`` = key left out)."""
+    if isinstance(value, dict):
+        return {k: _without_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_without_none(v) for v in value]
+    return value
+
+
+def test_scenario_constants():
+    assert DEPLOYMENT_SCENARIOS == ("none", "center", "single", "double")
+    assert CAPTURE_SCENARIOS == (
+        "free", "open_loop", "pd", "gain_scheduled", "gain_scheduled_station_keeping",
+    )
+
+
+def test_target_defaults_are_thesis_values():
+    target = TargetParams()
+    assert target.urdf == "zenit2"
+    assert target.position_m == (1.1, -0.65, -23.95)
+    assert target.orientation_rpy_deg == (0.0, 0.0, 90.0)
+    assert target.velocity_m_s == (0.0, 0.0, 0.0)
+    assert target.angular_velocity_rad_s == (0.0, 0.0, 0.0)
+    # an empty mapping means a target with all defaults; absent or null means none
+    assert scenario_from_dict({"target": {}}).target == target
+    assert scenario_to_dict(scenario_from_dict({"target": {}}))["target"] == TARGET_DEFAULTS
+    assert scenario_from_dict({}).target is None
+    assert scenario_from_dict({"target": None}).target is None
+    # the target's top is the capture plane of the metrics (d_target = 22 m, radius 1.95 m)
+    assert target.position_m[2] + 1.95 == pytest.approx(MetricsParams().plane_z_m)
+
+
+def test_contact_defaults():
+    contact = scenario_from_dict({}).contact
+    assert contact == ContactParams()
+    assert dataclasses.asdict(contact) == CAPTURE_DEFAULTS["contact"]
+    # the corner mass contact sphere is a 0.75 kg aluminium ball
+    volume = 0.75 / 2700.0
+    radius = (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+    assert radius == pytest.approx(contact.corner_mass_radius_m, abs=5e-5)
+    assert MetricsParams().slip_area_increase == 0.05
+
+
+def test_target_vectors_are_normalised():
+    target = TargetParams(position_m=[0, 0, -30], velocity_m_s=(1, 2, 3.5))
+    assert target.position_m == (0.0, 0.0, -30.0)
+    assert all(isinstance(x, float) for x in (*target.position_m, *target.velocity_m_s))
+
+
+@pytest.mark.parametrize(
+    ("data", "key_path", "reason"),
+    [
+        ({"target": {"urdf": "nosuch"}}, "target.urdf", "unknown packaged target 'nosuch'"),
+        ({"target": {"urdf": "no/such/file.urdf"}}, "target.urdf", "no such URDF file"),
+        ({"target": {"urdf": ""}}, "target.urdf", "must name a packaged target or a URDF file"),
+        ({"target": {"urdf": 3}}, "target.urdf", "expected a string, got int 3"),
+        ({"target": {"position_m": [1.0, 2.0]}}, "target.position_m", "expected a list of 3 numbers, got 2"),
+        ({"target": {"position_m": [1.0, 2.0, float("nan")]}}, "target.position_m[2]", "must be finite"),
+        ({"target": {"orientation_rpy_deg": ["a", 0, 0]}}, "target.orientation_rpy_deg[0]",
+         "expected a number, got str 'a'"),
+        ({"target": {"velocity_m_s": 1.0}}, "target.velocity_m_s",
+         "expected a list of 3 numbers, got float 1.0"),
+        ({"target": {"angular_velocity_rad_s": "0 0 0"}}, "target.angular_velocity_rad_s",
+         "expected a list of 3 numbers"),
+        ({"target": {"angular_velocity_rad_s": [0, True, 0]}}, "target.angular_velocity_rad_s[1]",
+         "expected a number, got bool True"),
+        ({"target": {"position_m": [0, 0, 0, 0]}}, "target.position_m", "got 4"),
+        ({"target": {"colour": "red"}}, "target.colour", "unknown key (known: urdf,"),
+        ({"target": [1, 2]}, "target", "expected a mapping"),
+        ({"contact": {"stiffness_n_m": 0}}, "contact.stiffness_n_m", "must be > 0"),
+        ({"contact": {"damping_n_s_m": -1}}, "contact.damping_n_s_m", "must be >= 0"),
+        ({"contact": {"friction_coefficient": -0.1}}, "contact.friction_coefficient", "must be >= 0"),
+        ({"contact": {"net_node_radius_m": 0.0}}, "contact.net_node_radius_m", "must be > 0"),
+        ({"contact": {"corner_mass_radius_m": "big"}}, "contact.corner_mass_radius_m", "expected a number"),
+        ({"contact": {"tether_radius_m": 0.002}}, "contact.tether_radius_m",
+         "unknown key (known: stiffness_n_m,"),
+        ({"contact": 5}, "contact", "expected a mapping"),
+        ({"metrics": {"slip_area_increase": 0}}, "metrics.slip_area_increase", "must be > 0"),
+        ({"control": [1]}, "control", "expected a mapping"),
+    ],
+)
+def test_invalid_capture_values_name_key_and_reason(data, key_path, reason):
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(data)
+    assert f"{key_path}: " in str(info.value)
+    assert reason in str(info.value)
+    assert info.value.key_path == key_path
+
+
+@pytest.mark.parametrize(
+    ("control", "key_path"),
+    [
+        ({"law": "bang_bang"}, "control.law"),
+        ({"law": "pd", "open_loop": {}}, "control.open_loop"),
+        ({"colour": "red"}, "control.colour"),
+        ({"law": "pd", "pd": {"kp_rad_s_per_n": "x"}}, "control.pd.kp_rad_s_per_n"),
+        ({"law": "pd", "pd": {"period_s": 0}}, "control.pd.period_s"),
+        ({"law": "pd", "pd": {"nosuch": 1}}, "control.pd.nosuch"),
+        ({"law": "open_loop", "open_loop": {"segments": [{"start_s": 5.0, "mode": "free"}]}},
+         "control.open_loop.segments[0].start_s"),
+        ({"law": "open_loop", "open_loop": {"segments": [{"start_s": 0.0, "mode": "spin"}]}},
+         "control.open_loop.segments[0].mode"),
+        ({"law": "gain_scheduled", "gain_scheduled": {"schedule": [{"t_ref_n": 5.0}]}},
+         "control.gain_scheduled.schedule[0].chaser_drop_m"),
+        ({"station_keeping": {"trigger_drop_m": -1}}, "control.station_keeping.trigger_drop_m"),
+    ],
+)
+def test_invalid_control_names_key_and_reason(control, key_path):
+    """The controllers package validates the section; its errors become ScenarioErrors."""
+    from controllers.config import ControllerConfigError, control_config_from_dict
+
+    with pytest.raises(ControllerConfigError) as expected:
+        control_config_from_dict(control, path="control")
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict({"control": control})
+    assert info.value.key_path == key_path == expected.value.key_path
+    assert info.value.reason == expected.value.reason
+    assert str(info.value) == f"{key_path}: {expected.value.reason}"
+
+
+def test_capture_error_from_file_names_file(tmp_path):
+    path = write(tmp_path, "target:\n  urdf: nosuch\n")
+    with pytest.raises(ScenarioError, match=r"case\.yaml: target\.urdf: unknown packaged target 'nosuch'"):
+        load_scenario(path)
+    path = write(tmp_path, "control:\n  law: pd\n  pd:\n    t_ref_n: -1\n")
+    with pytest.raises(ScenarioError, match=r"case\.yaml: control\.pd\.t_ref_n: "):
+        load_scenario(path)
+
+
+def test_direct_construction_checks_optional_sections():
+    with pytest.raises(ScenarioError, match=r"^target: expected TargetParams or None"):
+        Scenario(target={"urdf": "zenit2"})
+    with pytest.raises(ScenarioError, match=r"^control: expected ControlConfig or None"):
+        Scenario(control={"law": "pd"})
+    with pytest.raises(ScenarioError, match=r"^contact: expected ContactParams"):
+        Scenario(contact=None)
+    with pytest.raises(ScenarioError, match=r"^target\.position_m\[2\]: must be finite"):
+        TargetParams(position_m=(0.0, 0.0, float("inf")))
+
+
+# urdf resolution
+
+
+@pytest.mark.skipif(not (PACKAGED_TARGET_DIR / "zenit2.urdf").is_file(),
+                    reason="zenit2.urdf not packaged yet")
+def test_default_target_is_packaged_zenit2():
+    assert TargetParams().urdf_path() == PACKAGED_TARGET_DIR / "zenit2.urdf"
+    assert PACKAGED_TARGET_DIR == Path(scenario_module.__file__).resolve().parent / "targets"
+    assert "zenit2" in scenario_module.available_targets()
+
+
+def test_bare_urdf_name_resolves_in_target_dir_lazily(tmp_path, monkeypatch):
+    (tmp_path / "mytarget.urdf").write_text(PLACEHOLDER_URDF, encoding="utf-8")
+    monkeypatch.setattr(scenario_module, "TARGET_DIR", tmp_path)
+    target = scenario_from_dict({"target": {"urdf": "mytarget"}}).target
+    assert target.urdf == "mytarget"  # stored as the name, portable
+    assert target.urdf_path() == tmp_path / "mytarget.urdf"
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict({"target": {"urdf": "zenit3"}})
+    assert info.value.key_path == "target.urdf"
+    assert "available: mytarget" in info.value.reason
+
+
+def test_relative_urdf_is_from_the_scenario_file(tmp_path, monkeypatch):
+    (tmp_path / "models").mkdir()
+    urdf = tmp_path / "models" / "debris.urdf"
+    urdf.write_text(PLACEHOLDER_URDF, encoding="utf-8")
+    (tmp_path / "runs").mkdir()
+    path = write(tmp_path / "runs", "target:\n  urdf: ../models/debris.urdf\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    s = load_scenario(path)
+    assert s.target.urdf_path().resolve() == urdf.resolve()
+    assert Path(s.target.urdf).is_absolute()
+    # stored absolute: the round trip and a later change of directory keep the file
+    monkeypatch.chdir(tmp_path)
+    assert scenario_from_dict(scenario_to_dict(s)) == s
+    assert s.target.urdf_path().is_file()
+    # a relative path that is missing next to the scenario file names the key and the file
+    path = write(tmp_path / "runs", "target:\n  urdf: debris.urdf\n", "bad.yaml")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key_path == "target.urdf"
+    assert str(tmp_path / "runs" / "debris.urdf") in info.value.reason
+    assert "bad.yaml" in str(info.value)
+
+
+def test_absolute_and_cwd_relative_urdf(tmp_path, monkeypatch):
+    urdf = tmp_path / "debris.urdf"
+    urdf.write_text(PLACEHOLDER_URDF, encoding="utf-8")
+    assert scenario_from_dict({"target": {"urdf": str(urdf)}}).target.urdf_path() == urdf
+    monkeypatch.chdir(tmp_path)  # not from a file: relative to the working directory
+    target = scenario_from_dict({"target": {"urdf": "debris.urdf"}}).target
+    assert target.urdf_path().resolve() == urdf.resolve()
+
+
+# the shipped capture scenarios
+
+
+@pytest.mark.parametrize("name", CAPTURE_SCENARIOS)
+def test_capture_scenario_loads(name):
+    s = load_scenario(name)
+    assert s.name == name and s.configuration == "double"
+    assert s.target == TargetParams()
+    assert s.contact == ContactParams()
+    assert s.metrics == MetricsParams()
+    assert s.initial_conditions == InitialConditions()  # Table 4.1 = Table 3.2
+    assert s.net == NetParams() and s.winch == Scenario().winch
+    # the tether's density follows the thesis' mass ratio 0.7, not Table 3.1 (the YAML says why)
+    assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8)
+    assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]
+    assert s.simulation.output_interval_s == 0.05
+    assert s.control is not None and s.control.law == CAPTURE_LAWS[name]
+    if name == "gain_scheduled_station_keeping":
+        assert s.control.station_keeping.trigger_drop_m == 0.25
+    else:
+        assert s.control.station_keeping is None
+    assert load_scenario(SCENARIO_DIR / f"{name}.yaml") == s
+
+
+@pytest.mark.parametrize("name", CAPTURE_SCENARIOS)
+def test_capture_yaml_is_complete(name):
+    """Each capture scenario writes every key out, and the law's keys at the law's defaults."""
+    from controllers.config import ControlConfig
+
+    raw = yaml.safe_load((SCENARIO_DIR / f"{name}.yaml").read_text(encoding="utf-8"))
+    s = load_scenario(name)
+    data = scenario_to_dict(s)
+    assert set(raw) == set(data)
+    for section in data:
+        if section == "control":
+            assert _without_none(raw[section]) == data[section]
+        elif isinstance(data[section], dict):
+            assert raw[section] == data[section], section
+    defaults = ControlConfig(law=s.control.law, station_keeping=s.control.station_keeping)
+    assert s.control == defaults
+
+
+@pytest.mark.parametrize("name", available_scenarios())
+def test_round_trip_every_scenario(name):
+    s = load_scenario(name)
+    data = scenario_to_dict(s)
+    assert scenario_from_dict(data) == s
+    assert scenario_from_dict(yaml.safe_load(yaml.safe_dump(data))) == s
+    assert scenario_from_dict(json.loads(json.dumps(data))) == s
+
+
+def test_contact_override():
+    key, value = parse_override("contact.friction_coefficient=0.5")
+    s = load_scenario("pd", {key: value})
+    assert s.contact.friction_coefficient == 0.5
+    assert s.contact.stiffness_n_m == 1000.0
+    assert load_scenario("double", {key: value}).contact.friction_coefficient == 0.5
+    with pytest.raises(ScenarioError, match=r"contact\.friction_coefficient: must be >= 0"):
+        load_scenario("pd", {"contact.friction_coefficient": -1})
+
+
+def test_target_overrides():
+    key, value = parse_override("target.position_m=[0,0,-30]")
+    assert (key, value) == ("target.position_m", [0, 0, -30])
+    s = load_scenario("free", {key: value})
+    assert s.target.position_m == (0.0, 0.0, -30.0)
+    assert s.target.orientation_rpy_deg == (0.0, 0.0, 90.0)
+    # setting a key of an absent target adds one, the other keys at their defaults
+    added = load_scenario("double", {key: value}).target
+    assert added == TargetParams(position_m=(0.0, 0.0, -30.0))
+    # the whole section: null removes the target
+    assert load_scenario("free", dict([parse_override("target=null")])).target is None
+    with pytest.raises(ScenarioError, match=r"target\.position_m: expected a list of 3 numbers, got 2"):
+        load_scenario("free", dict([parse_override("target.position_m=[0,0]")]))
+    with pytest.raises(ScenarioError, match=r"target\.mass_kg: unknown key"):
+        load_scenario("free", {"target.mass_kg": 9000})
+
+
+def test_control_overrides():
+    s = load_scenario("pd", dict([parse_override("control.pd.kp_rad_s_per_n=-1.0")]))
+    assert s.control.law_config.kp_rad_s_per_n == -1.0
+    assert s.control.law_config.t_ref_n == 20.0  # the rest of the file's section is kept
+    s = load_scenario("double", {"control.law": "gain_scheduled",
+                                 "control.station_keeping.trigger_drop_m": 0.5})
+    assert s.control.law == "gain_scheduled" and s.control.station_keeping.trigger_drop_m == 0.5
+    assert load_scenario("pd", {"control": None}).control is None
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("pd", {"control.pd.nosuch": 1})
+    assert info.value.key_path == "control.pd.nosuch"
+    assert info.value.source.endswith("pd.yaml")
+    with pytest.raises(ScenarioError, match=r"control\.\.law: unknown override key"):
+        load_scenario("pd", {"control..law": "pd"})

@@ -7,7 +7,9 @@ import math
 import sys
 from pathlib import Path
 
-from .scenario import ScenarioError, available_scenarios, load_scenario, parse_override
+from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, load_scenario,
+                       parse_override)
+from .target_model import TargetModelError
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")
 
@@ -118,6 +120,59 @@ def cmd_deploy(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_times(text: str) -> tuple[float, ...]:
+    try:
+        times = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated times in s, got {text!r}")
+    if any(not math.isfinite(t) or t < 0 for t in times):
+        raise argparse.ArgumentTypeError(f"snapshot times must be finite and >= 0, got {text!r}")
+    return times
+
+
+def format_capture(result) -> str:
+    lines = [f"{result.scenario.name}: {result.scenario.simulation.duration_s:g} s simulated in "
+             f"{result.wall_time_s:.1f} s wall"]
+    for name, verdict in result.verdicts.to_dict().items():
+        mark = {True: "yes", False: "no", None: "n/a"}[verdict["passed"]]
+        lines.append(f"  {name:<14} {mark:<4} {verdict['evidence']}")
+    lines.append("  key figures:")
+    for key, value in result.figures().items():
+        lines.append(f"    {key:<28} {_fmt(value)}")
+    return "\n".join(lines)
+
+
+def cmd_capture(args: argparse.Namespace) -> int:
+    from .capture import run_capture
+    from .capture_io import write_capture_outputs
+
+    overrides = dict(parse_override(text) for text in args.set)
+    if args.duration is not None:
+        overrides["simulation.duration_s"] = args.duration
+    names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
+    scenarios = [load_scenario(name, overrides) for name in names]
+    out_dir = Path(args.out)
+    summary = {}
+    for scenario in scenarios:
+        progress = _Progress(scenario.name, enabled=not args.quiet)
+        try:
+            result = run_capture(scenario, snapshot_times_s=args.snapshots, progress=progress)
+        except TargetModelError as exc:
+            raise ScenarioError(str(exc), "target.urdf") from None
+        run_dir = out_dir / scenario.name
+        write_capture_outputs(result, run_dir, plots=not args.no_plots)
+        summary[scenario.name] = {"verdicts": result.verdicts.to_dict(),
+                                  "figures": result.figures(),
+                                  "events": [[t, label] for t, label in result.events],
+                                  "wall_time_s": result.wall_time_s}
+        if not args.json:
+            print(format_capture(result))
+            print(f"  outputs in {run_dir}/")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tnet", description="Tethered-net debris capture simulator (thesis reproduction).")
@@ -135,6 +190,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_deploy)
+
+    p = sub.add_parser("capture", help="run a capture scenario (thesis Chapter 4) headless and "
+                                       "print its verdicts")
+    p.add_argument("scenario", help="capture scenario (" + ", ".join(CAPTURE_SCENARIOS)
+                   + "), 'all', or a YAML path")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter, e.g. --set control.pd.kp_rad_s_per_n=-1")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated time [s] (same as --set simulation.duration_s=S)")
+    p.add_argument("--snapshots", type=_parse_times, default=(50.0, 80.0, 120.0),
+                   metavar="T1,T2,..", help="times [s] of the Fig 4.7-style snapshots "
+                   "(default 50,80,120; those past the end are taken at the end)")
+    p.add_argument("--out", default="out/capture", help="output folder (default out/capture)")
+    p.add_argument("--json", action="store_true", help="print verdicts and figures as JSON")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_capture)
     return parser
 
 

@@ -46,7 +46,8 @@ C_MASS = 3          # mass of one tether particle
 C_SWAP = 4          # swap threshold as a fraction of the section length
 C_REMOVE = 5        # reel-in removal threshold (fraction of the section length)
 C_INSERT = 6        # spool-out insertion threshold (fraction of the section length)
-CABLE_FIELDS = 7
+C_RADIUS = 7        # tether radius: its sections' capsule radius for contact
+CABLE_FIELDS = 8
 
 # return codes
 OK = 0
@@ -317,13 +318,402 @@ def _group_tensions(ch_ring, ch_n, lam_arr, tension_acc, inv_h2):
             i0 = i1
 
 
+# target state array layout (float64): centre of mass (3), velocity (3), angular velocity (3),
+# rotation world<-body (9, row-major)
+T_POS = 0
+T_VEL = 3
+T_OMEGA = 6
+T_ROT = 9
+TARGET_FIELDS = 18
+
+# contact parameter array layout (float64)
+K_STIFFNESS = 0     # Kelvin-Voigt normal stiffness [N/m]
+K_DAMPING = 1       # Kelvin-Voigt normal damping [N s/m]
+K_FRICTION = 2      # Coulomb friction coefficient
+K_SWEEP = 3         # sample spacing of the swept (anti-tunnelling) test [m]
+K_BOUND = 4         # radius of the sphere about the CoM that holds every shape [m]
+CONTACT_FIELDS = 5
+
+# contact output array layout (float64), accumulated over the step
+O_IMPULSE = 0       # impulse the net and tethers gave the target (3) [N s]
+O_ANG_IMPULSE = 3   # angular impulse about the target's CoM (3) [N m s]
+O_CONTACTS = 6      # contacts active in the last substep
+O_NORMAL_FORCE = 7  # step-averaged sum of normal contact forces [N]
+CONTACT_OUT_FIELDS = 8
+# per-contact state (float64): world normal (3), world surface point (3), kept flag, normal and
+# surface point in the target's frame (3 + 3)
+CONTACT_STATE_FIELDS = 14  # [13]: the point's distance from the target at its last test
+
+
+@njit(cache=True, inline="always")
+def _shape_distance(shapes, s, qx, qy, qz):
+    """Signed distance from body-frame point q to shape s and the outward normal (body frame)."""
+    cx = qx - shapes[s, 1]
+    cy = qy - shapes[s, 2]
+    cz = qz - shapes[s, 3]
+    # into the shape's frame: r^T (q - c)
+    lx = shapes[s, 4] * cx + shapes[s, 7] * cy + shapes[s, 10] * cz
+    ly = shapes[s, 5] * cx + shapes[s, 8] * cy + shapes[s, 11] * cz
+    lz = shapes[s, 6] * cx + shapes[s, 9] * cy + shapes[s, 12] * cz
+    kind = shapes[s, 0]
+    nx = 0.0
+    ny = 0.0
+    nz = 0.0
+    if kind == 0.0:  # sphere
+        r = np.sqrt(lx * lx + ly * ly + lz * lz)
+        dist = r - shapes[s, 13]
+        if r > 1e-12:
+            nx = lx / r
+            ny = ly / r
+            nz = lz / r
+        else:
+            nz = 1.0
+    elif kind == 1.0:  # cylinder along its z
+        rad = shapes[s, 13]
+        half = shapes[s, 14]
+        rr = np.sqrt(lx * lx + ly * ly)
+        dr = rr - rad
+        da = abs(lz) - half
+        sz = 1.0 if lz >= 0.0 else -1.0
+        ux = 1.0
+        uy = 0.0
+        if rr > 1e-12:
+            ux = lx / rr
+            uy = ly / rr
+        if dr > 0.0 and da > 0.0:  # outside, nearest the rim
+            dist = np.sqrt(dr * dr + da * da)
+            nx = ux * dr / dist
+            ny = uy * dr / dist
+            nz = sz * da / dist
+        elif dr > da:  # nearest the curved side
+            dist = dr
+            nx = ux
+            ny = uy
+        else:  # nearest a flat end
+            dist = da
+            nz = sz
+    else:  # box
+        hx = shapes[s, 13]
+        hy = shapes[s, 14]
+        hz = shapes[s, 15]
+        dx = abs(lx) - hx
+        dy = abs(ly) - hy
+        dz = abs(lz) - hz
+        sx = 1.0 if lx >= 0.0 else -1.0
+        sy = 1.0 if ly >= 0.0 else -1.0
+        sz = 1.0 if lz >= 0.0 else -1.0
+        ox = dx if dx > 0.0 else 0.0
+        oy = dy if dy > 0.0 else 0.0
+        oz = dz if dz > 0.0 else 0.0
+        out = np.sqrt(ox * ox + oy * oy + oz * oz)
+        if out > 0.0:
+            dist = out
+            nx = sx * ox / out
+            ny = sy * oy / out
+            nz = sz * oz / out
+        elif dx >= dy and dx >= dz:
+            dist = dx
+            nx = sx
+        elif dy >= dz:
+            dist = dy
+            ny = sy
+        else:
+            dist = dz
+            nz = sz
+    # normal back to the body frame: r n
+    bx = shapes[s, 4] * nx + shapes[s, 5] * ny + shapes[s, 6] * nz
+    by = shapes[s, 7] * nx + shapes[s, 8] * ny + shapes[s, 9] * nz
+    bz = shapes[s, 10] * nx + shapes[s, 11] * ny + shapes[s, 12] * nz
+    return dist, bx, by, bz
+
+
+@njit(cache=True, inline="always")
+def _target_distance(shapes, tgt, ox, oy, oz, px, py, pz):
+    """Signed distance from world point p to the target (union of shapes; CoM at o) and the
+    outward world normal."""
+    dx = px - ox
+    dy = py - oy
+    dz = pz - oz
+    # world -> body: R^T d
+    qx = tgt[T_ROT + 0] * dx + tgt[T_ROT + 3] * dy + tgt[T_ROT + 6] * dz
+    qy = tgt[T_ROT + 1] * dx + tgt[T_ROT + 4] * dy + tgt[T_ROT + 7] * dz
+    qz = tgt[T_ROT + 2] * dx + tgt[T_ROT + 5] * dy + tgt[T_ROT + 8] * dz
+    best = 1e300
+    bx = 0.0
+    by = 0.0
+    bz = 1.0
+    for s in range(shapes.shape[0]):
+        d, nx, ny, nz = _shape_distance(shapes, s, qx, qy, qz)
+        if d < best:
+            best = d
+            bx = nx
+            by = ny
+            bz = nz
+    wx = tgt[T_ROT + 0] * bx + tgt[T_ROT + 1] * by + tgt[T_ROT + 2] * bz
+    wy = tgt[T_ROT + 3] * bx + tgt[T_ROT + 4] * by + tgt[T_ROT + 5] * bz
+    wz = tgt[T_ROT + 6] * bx + tgt[T_ROT + 7] * by + tgt[T_ROT + 8] * bz
+    return best, wx, wy, wz
+
+
+@njit(cache=True, inline="always")
+def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_in, state,
+                      out, h, t_sub, friction, persistent):
+    """Kelvin-Voigt contact of one point with the target, solved implicitly (XPBD).
+
+    The point is x_a (b == a, bb == 0: a net node, corner mass or tether particle sphere) or
+    ba x_a + bb x_b (the middle of a tether section: its capsule). Constraint
+    C = n.(x - p_s) - r >= 0 with compliance 1/k and damping c, so that the contact force
+    lambda/h^2 is k * penetration + c * penetration rate at the end of the substep (implicit
+    Kelvin-Voigt, stable at any stiffness), clamped to push only. With `friction`, Coulomb
+    friction follows at the impulse level: the point's tangential motion relative to the
+    surface is removed if that needs at most mu times the normal impulse (stick), otherwise
+    reduced by exactly mu times the normal impulse (slide). The reaction (impulse, and angular
+    impulse about the CoM) is added to `out` for the target. state[0:3] normal, state[3:6]
+    surface point, kept for the iterations of one substep; with `persistent` (spheres),
+    state[6] flags a contact kept across steps and state[7:13] its normal and surface point in
+    the target's frame; those points are also swept against tunnelling. Returns the new
+    multiplier.
+    """
+    wa = w[a]
+    wb = w[b]
+    w_eff = ba * ba * wa + bb * bb * wb
+    if w_eff <= 0.0:
+        return lam_in
+    ox = tgt[T_POS + 0] + tgt[T_VEL + 0] * t_sub
+    oy = tgt[T_POS + 1] + tgt[T_VEL + 1] * t_sub
+    oz = tgt[T_POS + 2] + tgt[T_VEL + 2] * t_sub
+    px = ba * x[a, 0] + bb * x[b, 0]
+    py = ba * x[a, 1] + bb * x[b, 1]
+    pz = ba * x[a, 2] + bb * x[b, 2]
+    mx = px - (ba * x0[a, 0] + bb * x0[b, 0])
+    my = py - (ba * x0[a, 1] + bb * x0[b, 1])
+    mz = pz - (ba * x0[a, 2] + bb * x0[b, 2])
+    rx = px - ox
+    ry = py - oy
+    rz = pz - oz
+    lim = contact[K_BOUND] + radius + abs(mx) + abs(my) + abs(mz)
+    if lam_in == 0.0:
+        if rx * rx + ry * ry + rz * rz > lim * lim:
+            state[6] = 0.0
+            state[13] = 1e300
+            return lam_in
+        d, nx, ny, nz = _target_distance(shapes, tgt, ox, oy, oz, px, py, pz)
+        state[13] = d
+        hit = d < radius
+        sx = px - d * nx
+        sy = py - d * ny
+        sz = pz - d * nz
+        if persistent and state[6] != 0.0:
+            # a contact made earlier is kept, in the target's frame, until the point leaves
+            # its half-space: a point pushed deep (or through a thin part) by a fast impact
+            # is pushed back out the side it came in by. Near the surface the half-space
+            # follows the closest point, so that a sliding point sees the curved surface.
+            hx = tgt[T_ROT + 0] * state[7] + tgt[T_ROT + 1] * state[8] + tgt[T_ROT + 2] * state[9]
+            hy = tgt[T_ROT + 3] * state[7] + tgt[T_ROT + 4] * state[8] + tgt[T_ROT + 5] * state[9]
+            hz = tgt[T_ROT + 6] * state[7] + tgt[T_ROT + 7] * state[8] + tgt[T_ROT + 8] * state[9]
+            qx = ox + tgt[T_ROT + 0] * state[10] + tgt[T_ROT + 1] * state[11] \
+                + tgt[T_ROT + 2] * state[12]
+            qy = oy + tgt[T_ROT + 3] * state[10] + tgt[T_ROT + 4] * state[11] \
+                + tgt[T_ROT + 5] * state[12]
+            qz = oz + tgt[T_ROT + 6] * state[10] + tgt[T_ROT + 7] * state[11] \
+                + tgt[T_ROT + 8] * state[12]
+            if hx * (px - qx) + hy * (py - qy) + hz * (pz - qz) - radius < 0.0:
+                if not (hit and d > radius - contact[K_SWEEP]):
+                    hit = True
+                    nx = hx
+                    ny = hy
+                    nz = hz
+                    sx = qx
+                    sy = qy
+                    sz = qz
+            else:
+                state[6] = 0.0
+        travel = np.sqrt(mx * mx + my * my + mz * mz)
+        if not hit and persistent and travel > contact[K_SWEEP]:
+            # a fast point may have jumped into or through a thin part: sample its path and
+            # take the first sample inside (no tunnelling)
+            n_samples = int(travel / contact[K_SWEEP]) + 1
+            for k in range(1, n_samples):
+                f = k / n_samples - 1.0
+                qx = px + f * mx
+                qy = py + f * my
+                qz = pz + f * mz
+                d, nx, ny, nz = _target_distance(shapes, tgt, ox, oy, oz, qx, qy, qz)
+                if d < radius:
+                    hit = True
+                    sx = qx - d * nx
+                    sy = qy - d * ny
+                    sz = qz - d * nz
+                    break
+        if not hit:
+            return lam_in
+        state[0] = nx
+        state[1] = ny
+        state[2] = nz
+        state[3] = sx
+        state[4] = sy
+        state[5] = sz
+        if persistent:
+            # remember the half-space in the target's frame: R^T n, R^T (s - o)
+            state[6] = 1.0
+            ex = sx - ox
+            ey = sy - oy
+            ez = sz - oz
+            for r in range(3):
+                state[7 + r] = (tgt[T_ROT + r] * nx + tgt[T_ROT + 3 + r] * ny
+                                + tgt[T_ROT + 6 + r] * nz)
+                state[10 + r] = (tgt[T_ROT + r] * ex + tgt[T_ROT + 3 + r] * ey
+                                 + tgt[T_ROT + 6 + r] * ez)
+    nx = state[0]
+    ny = state[1]
+    nz = state[2]
+    sx = state[3]
+    sy = state[4]
+    sz = state[5]
+    c = nx * (px - sx) + ny * (py - sy) + nz * (pz - sz) - radius
+    lam = lam_in
+    if c >= 0.0 and lam == 0.0:
+        return lam
+    # velocity of the target's surface at the contact point
+    ax = sx - ox
+    ay = sy - oy
+    az = sz - oz
+    vsx = tgt[T_VEL + 0] + tgt[T_OMEGA + 1] * az - tgt[T_OMEGA + 2] * ay
+    vsy = tgt[T_VEL + 1] + tgt[T_OMEGA + 2] * ax - tgt[T_OMEGA + 0] * az
+    vsz = tgt[T_VEL + 2] + tgt[T_OMEGA + 0] * ay - tgt[T_OMEGA + 1] * ax
+    k_n = contact[K_STIFFNESS]
+    alpha_t = 1.0 / (k_n * h * h)
+    gamma = contact[K_DAMPING] / (k_n * h)
+    rel = nx * (mx - vsx * h) + ny * (my - vsy * h) + nz * (mz - vsz * h)
+    dlam = (-c - alpha_t * lam - gamma * rel) / ((1.0 + gamma) * w_eff + alpha_t)
+    if lam + dlam < 0.0:
+        dlam = -lam
+    lam += dlam
+    # generalised impulse (mass x length) on the point, applied to its particles
+    jx = dlam * nx
+    jy = dlam * ny
+    jz = dlam * nz
+    mu = contact[K_FRICTION]
+    if friction and lam > 0.0 and mu > 0.0:
+        dx = mx + w_eff * jx - vsx * h
+        dy = my + w_eff * jy - vsy * h
+        dz = mz + w_eff * jz - vsz * h
+        dn = dx * nx + dy * ny + dz * nz
+        tx = dx - dn * nx
+        ty = dy - dn * ny
+        tz = dz - dn * nz
+        slip = np.sqrt(tx * tx + ty * ty + tz * tz)
+        if slip > 0.0:
+            limit = mu * w_eff * lam
+            scale = 1.0 if slip <= limit else limit / slip
+            jx -= scale * tx / w_eff
+            jy -= scale * ty / w_eff
+            jz -= scale * tz / w_eff
+    fa = ba * wa
+    fb = bb * wb
+    x[a, 0] += fa * jx
+    x[a, 1] += fa * jy
+    x[a, 2] += fa * jz
+    if bb != 0.0:
+        x[b, 0] += fb * jx
+        x[b, 1] += fb * jy
+        x[b, 2] += fb * jz
+    # reaction on the target: minus the impulse given to the point
+    inv_h = 1.0 / h
+    ix = jx * inv_h
+    iy = jy * inv_h
+    iz = jz * inv_h
+    out[O_IMPULSE + 0] -= ix
+    out[O_IMPULSE + 1] -= iy
+    out[O_IMPULSE + 2] -= iz
+    out[O_ANG_IMPULSE + 0] -= ay * iz - az * iy
+    out[O_ANG_IMPULSE + 1] -= az * ix - ax * iz
+    out[O_ANG_IMPULSE + 2] -= ax * iy - ay * ix
+    return lam
+
+
+@njit(cache=True)
+def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch_pt, ch_n,
+                    span_lam, span_state, cable_radius, out, n_p, h, t_sub, friction):
+    """Contacts of every particle (spheres) and every tether section (capsules, tested at
+    their middle: the ends are the particles) with the target.
+
+    Points farther from the centre of mass than the bounding radius plus their radius and
+    motion are skipped here, inline (most of them: a call per point costs more than the test).
+    """
+    ox = tgt[T_POS + 0] + tgt[T_VEL + 0] * t_sub
+    oy = tgt[T_POS + 1] + tgt[T_VEL + 1] * t_sub
+    oz = tgt[T_POS + 2] + tgt[T_VEL + 2] * t_sub
+    bound = contact[K_BOUND]
+    for p in range(n_p):
+        if w[p] <= 0.0:
+            ct_state[p, 6] = 0.0  # a slot reeled onto the drum forgets its contact
+            continue
+        if ct_lam[p] == 0.0:
+            lim = bound + radius[p] + abs(x[p, 0] - x0[p, 0]) + abs(x[p, 1] - x0[p, 1]) \
+                + abs(x[p, 2] - x0[p, 2])
+            dx = x[p, 0] - ox
+            dy = x[p, 1] - oy
+            dz = x[p, 2] - oz
+            if dx * dx + dy * dy + dz * dz > lim * lim:
+                ct_state[p, 6] = 0.0
+                ct_state[p, 13] = 1e300
+                continue
+        ct_lam[p] = _contact_response(x, x0, w, p, p, 1.0, 0.0, radius[p], shapes, tgt,
+                                      contact, ct_lam[p], ct_state[p], out, h, t_sub,
+                                      friction, True)
+    lim = bound + cable_radius
+    for t in range(ch_pt.shape[0]):
+        for k in range(ch_n[t] - 1):
+            a = ch_pt[t, k]
+            b = ch_pt[t, k + 1]
+            if span_lam[t, k] == 0.0:
+                # the distance to the target changes no faster than the point moves: the
+                # middle can touch only if an end is within half the span of the surface
+                # (ends tested this substep; the anchor, never tested, is far)
+                da = ct_state[a, 13] if w[a] > 0.0 else 1e300
+                db = ct_state[b, 13] if w[b] > 0.0 else 1e300
+                dx = x[b, 0] - x[a, 0]
+                dy = x[b, 1] - x[a, 1]
+                dz = x[b, 2] - x[a, 2]
+                reach = 0.5 * np.sqrt(dx * dx + dy * dy + dz * dz) + cable_radius + 1e-3
+                if da > reach and db > reach:
+                    continue
+                dx = 0.5 * (x[a, 0] + x[b, 0]) - ox
+                dy = 0.5 * (x[a, 1] + x[b, 1]) - oy
+                dz = 0.5 * (x[a, 2] + x[b, 2]) - oz
+                if dx * dx + dy * dy + dz * dz > lim * lim:
+                    continue
+            span_lam[t, k] = _contact_response(x, x0, w, a, b, 0.5, 0.5, cable_radius, shapes,
+                                               tgt, contact, span_lam[t, k], span_state[t, k],
+                                               out, h, t_sub, friction, False)
+
+
+@njit(cache=True)
+def _contact_totals(ct_lam, span_lam, ch_n, n_p):
+    """Number of active contacts and the sum of their multipliers."""
+    n = 0
+    total = 0.0
+    for p in range(n_p):
+        if ct_lam[p] > 0.0:
+            n += 1
+            total += ct_lam[p]
+    for t in range(span_lam.shape[0]):
+        for k in range(ch_n[t] - 1):
+            if span_lam[t, k] > 0.0:
+                n += 1
+                total += span_lam[t, k]
+    return n, total
+
+
 @njit(cache=True)
 def xpbd_step(x, v, w, x0,
               nc_i, nc_j, nc_rest, nc_alpha_t, nc_gamma, nc_denom_inv, nc_lam, nc_tension,
               ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base, lam_arr, ent_tension,
               anchor_pos, anchor_vel, impulse,
               winch, cable, pool, pool_n, first_tether_particle,
-              dt, n_sub, n_iter):
+              f_ext, p_radius, shapes, tgt, contact, ct_lam, ct_state, span_lam, span_state,
+              ct_out, dt, n_sub, n_iter):
     """Advance the net, tethers and reel coordinate by one step dt in n_sub substeps.
 
     pool[:pool_n[0]] holds free particle slots (popped from the end); pool_n[1] is one past the
@@ -333,6 +723,9 @@ def xpbd_step(x, v, w, x0,
     each tether gave its anchor (to be applied to the chaser), nc_tension / ent_tension the
     step-averaged tension of each net thread / of the group each cable entry belongs to, and
     winch[W_TORQUE_OUT] the step-averaged winch torque. Returns a status code.
+    f_ext: constant external force on each particle [N]; p_radius: its contact radius. Target (if shapes has rows): its
+    state `tgt` at the start of the step (moving at constant velocity during it, as the
+    chaser does); ct_out receives the reaction impulses for it (CONTACT_OUT layout).
     """
     h = dt / n_sub
     inv_h2 = 1.0 / (h * h)
@@ -342,6 +735,10 @@ def xpbd_step(x, v, w, x0,
     work_f = np.zeros((8, cap))
     work_i = np.zeros((2, cap), dtype=np.int64)
     impulse[:, :] = 0.0
+    ct_out[:] = 0.0
+    has_target = shapes.shape[0] > 0
+    cable_radius = cable[C_RADIUS]
+    normal_acc = 0.0
     # topology first, so that the tensions reported at the end of the step belong to the
     # chains as they then are
     status = update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base,
@@ -365,12 +762,12 @@ def xpbd_step(x, v, w, x0,
             for d in range(3):
                 x0[a, d] = anchor_pos[t, d] + anchor_vel[t, d] * (sub * h)
                 x[a, d] = anchor_pos[t, d] + anchor_vel[t, d] * ((sub + 1) * h)
-        # predict particles (no external forces on the net in free space)
+        # predict particles (no gravity in the thesis' frame; f_ext is for bench tests)
         for p in range(n_p):
             if w[p] > 0.0:
                 for d in range(3):
                     x0[p, d] = x[p, d]
-                    x[p, d] += h * v[p, d]
+                    x[p, d] += h * (v[p, d] + h * w[p] * f_ext[p, d])
         # predict the reel coordinate
         theta0 = winch[W_THETA]
         omega0 = winch[W_OMEGA]
@@ -407,12 +804,26 @@ def xpbd_step(x, v, w, x0,
             for k in range(ch_n[t]):
                 lam_arr[t, k] = 0.0
         nc_lam[:] = 0.0
+        if has_target:
+            for p in range(n_p):
+                ct_lam[p] = 0.0
+            for t in range(n_t):
+                for k in range(ch_n[t]):
+                    span_lam[t, k] = 0.0
         for it in range(n_iter):
             reverse = ((sub + it) % 2) == 1
             _solve_net(x, x0, w, nc_i, nc_j, nc_rest, nc_alpha_t, nc_gamma, nc_denom_inv, nc_lam,
                        reverse)
             _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w_theta,
                           cable, lam_arr, work_f, work_i, u, impulse, h)
+            if has_target:
+                _solve_contacts(x, x0, w, p_radius, shapes, tgt, contact, ct_lam, ct_state,
+                                ch_pt, ch_n, span_lam, span_state, cable_radius, ct_out, n_p,
+                                h, (sub + 1) * h, it == n_iter - 1)
+        if has_target:
+            n_contacts, lam_sum = _contact_totals(ct_lam, span_lam, ch_n, n_p)
+            ct_out[O_CONTACTS] = n_contacts
+            normal_acc += lam_sum * inv_h2
         # velocities from positions
         inv_h = 1.0 / h
         for p in range(n_p):
@@ -447,6 +858,7 @@ def xpbd_step(x, v, w, x0,
             ent_tension[t, k] *= inv_sub
     winch[W_TORQUE_OUT] = torque_acc * inv_sub
     winch[W_SATURATED] = saturated * inv_sub
+    ct_out[O_NORMAL_FORCE] = normal_acc * inv_sub
     return status
 
 

@@ -1,4 +1,4 @@
-"""The rigid-body world in PyBullet: the chaser with its winch hinge.
+"""The rigid-body world in PyBullet: the chaser with its winch hinge, and the target debris.
 
 PyBullet integrates the chaser (pose, velocity, the tether forces on it). The winch drum is a
 link on a revolute joint at the bottom face, carrying the drum's mass and collision shape; its
@@ -6,13 +6,20 @@ angle is integrated inside the stiff tether solve (its inertia is far too small 
 exchange once per step), so the winch readings come from there. Writing that angle back onto
 the PyBullet joint every step was tried and dropped: a joint-state reset is a kinematic
 override that broke the exact momentum balance of the exchange (test_physics.py).
+
+The target is loaded from its URDF with the file's inertia, free (no gravity, no damping),
+and moved only by the reaction of the net's contacts, applied once per step as a force and a
+torque at its centre of mass.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pybullet as pb
 
 from .scenario import Scenario
+from .target_model import TargetGeometry, load_target_geometry, rpy_matrix
 
 
 class RigidWorld:
@@ -59,7 +66,74 @@ class RigidWorld:
             [0.0, 0.0, -half - 2.0 * wi.radius_m - scenario.tether.radius_m])
         self._anchor_local = tuple(float(v) for v in self.anchor_local_m)
         self._station_constraint = None
+        self.target = None
+        self.target_geometry: TargetGeometry | None = None
+        if scenario.target is not None:
+            self._load_target(scenario)
         self._read()
+
+    def _load_target(self, scenario: Scenario) -> None:
+        c = self._client
+        tp = scenario.target
+        geometry = load_target_geometry(tp.urdf_path())
+        link_rot = rpy_matrix(*(math.radians(a) for a in tp.orientation_rpy_deg))
+        self.target = pb.loadURDF(str(tp.urdf_path()), flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                                  physicsClientId=c)
+        # the scenario places the centre of mass; PyBullet's base pose is the inertial frame
+        orn = _quat_from_matrix(link_rot @ geometry.inertial_rotation)
+        pb.resetBasePositionAndOrientation(self.target, list(tp.position_m), orn,
+                                           physicsClientId=c)
+        pb.resetBaseVelocity(self.target, list(tp.velocity_m_s), list(tp.angular_velocity_rad_s),
+                             physicsClientId=c)
+        pb.changeDynamics(self.target, -1, linearDamping=0.0, angularDamping=0.0,
+                          physicsClientId=c)
+        # the net's contacts are the kernel's; PyBullet must not also collide the target with
+        # the chaser (they never meet in the thesis' scenarios, and the chaser is held apart)
+        pb.setCollisionFilterPair(self.target, self.body, -1, -1, 0, physicsClientId=c)
+        pb.setCollisionFilterPair(self.target, self.body, -1, 0, 0, physicsClientId=c)
+        mass = pb.getDynamicsInfo(self.target, -1, physicsClientId=c)[0]
+        if abs(mass - geometry.mass_kg) > 1e-9 * geometry.mass_kg:
+            raise RuntimeError(f"PyBullet read mass {mass} from {tp.urdf_path()}, "
+                               f"expected {geometry.mass_kg}")
+        self.target_geometry = geometry
+        self.target_state = np.zeros(18)
+        self._read_target()
+
+    def _read_target(self) -> None:
+        c = self._client
+        pos, orn = pb.getBasePositionAndOrientation(self.target, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(self.target, physicsClientId=c)
+        st = self.target_state
+        st[0:3] = pos
+        st[3:6] = lin
+        st[6:9] = ang
+        st[9:18] = pb.getMatrixFromQuaternion(orn)
+        self._target_orn = orn
+
+    @property
+    def target_position_m(self) -> np.ndarray:
+        return self.target_state[0:3].copy()
+
+    @property
+    def target_orientation_xyzw(self) -> np.ndarray:
+        return np.array(self._target_orn)
+
+    @property
+    def target_velocity_m_s(self) -> np.ndarray:
+        return self.target_state[3:6].copy()
+
+    @property
+    def target_angular_velocity_rad_s(self) -> np.ndarray:
+        return self.target_state[6:9].copy()
+
+    def target_rotation(self) -> np.ndarray:
+        return self.target_state[9:18].reshape(3, 3).copy()
+
+    def target_angular_momentum_n_m_s(self) -> np.ndarray:
+        """World-frame angular momentum of the target about its centre of mass."""
+        rot = self.target_rotation()
+        inertia = np.diag(self.target_geometry.inertia_kg_m2)
+        return rot @ inertia @ rot.T @ self.target_state[6:9]
 
     def _read(self) -> None:
         c = self._client
@@ -101,12 +175,20 @@ class RigidWorld:
         """World position and velocity of the tether's exit point on the drum."""
         return self._anchor_pos, self._anchor_vel
 
-    def step(self, force_n, at_m) -> None:
-        """Apply the tether force at the drum for one step, then advance the world."""
+    def step(self, force_n, at_m, target_force_n=None, target_torque_n_m=None) -> None:
+        """Apply the tether force at the drum (and the contact force and torque at the target's
+        centre of mass) for one step, then advance the world."""
         c = self._client
         pb.applyExternalForce(self.body, -1, force_n, at_m, pb.WORLD_FRAME, physicsClientId=c)
+        if self.target is not None and target_force_n is not None:
+            pb.applyExternalForce(self.target, -1, target_force_n, self.target_state[0:3].tolist(),
+                                  pb.WORLD_FRAME, physicsClientId=c)
+            pb.applyExternalTorque(self.target, -1, target_torque_n_m, pb.WORLD_FRAME,
+                                   physicsClientId=c)
         pb.stepSimulation(physicsClientId=c)
         self._read()
+        if self.target is not None:
+            self._read_target()
 
     def linear_momentum_n_s(self) -> np.ndarray:
         """Momentum of chaser and drum, each with its own centre-of-mass velocity."""
@@ -139,3 +221,19 @@ class RigidWorld:
         if self._client is not None and pb.isConnected(self._client):
             pb.disconnect(self._client)
         self._client = None
+
+
+def _quat_from_matrix(m: np.ndarray) -> tuple[float, float, float, float]:
+    """Rotation matrix -> quaternion (x, y, z, w), Shepperd's method."""
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0.0:
+        s = math.sqrt(tr + 1.0) * 2.0
+        return ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s)
+    if m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2.0
+        return (0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s)
+    if m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2.0
+        return ((m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s)
+    s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2.0
+    return ((m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s)

@@ -3,8 +3,12 @@
 Validation happens once, here, at the edge; everything downstream trusts a
 `Scenario`. The dataclasses also validate themselves in ``__post_init__`` so a
 scenario built directly in Python is held to the same rules as one read from
-YAML. Defaults are the thesis values (Tables 3.1/3.2), so every section and key
-of a scenario file is optional.
+YAML. Defaults are the thesis values (Tables 3.1/3.2, and 4.1 / section 4.1.3 for the
+capture scenarios' target), so every section and key of a scenario file is optional.
+
+Two sections are optional as a whole: ``target`` (absent or null: no target debris) and
+``control`` (absent or null: no control law; the winch follows ``winch.mode``). The ``control``
+mapping is validated by `controllers.config.control_config_from_dict`, which owns its layout.
 """
 
 from __future__ import annotations
@@ -17,14 +21,20 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import yaml
+
+if TYPE_CHECKING:  # imported lazily at run time: controllers is a separate package
+    from controllers.config import ControlConfig
 
 __all__ = [
     "CONFIGURATIONS",
     "WINCH_MODES",
     "SCENARIO_DIR",
+    "TARGET_DIR",
+    "DEPLOYMENT_SCENARIOS",
+    "CAPTURE_SCENARIOS",
     "ScenarioError",
     "NetParams",
     "CornerMassParams",
@@ -34,8 +44,11 @@ __all__ = [
     "InitialConditions",
     "SimulationParams",
     "MetricsParams",
+    "TargetParams",
+    "ContactParams",
     "Scenario",
     "available_scenarios",
+    "available_targets",
     "load_scenario",
     "parse_override",
     "scenario_from_dict",
@@ -50,6 +63,17 @@ WINCH_MODES: tuple[str, ...] = typing.get_args(WinchMode)
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 """Packaged scenario files, looked up by name in `load_scenario`."""
+
+TARGET_DIR = Path(__file__).resolve().parent / "targets"
+"""Packaged target URDFs: a bare ``target.urdf`` name ``x`` means ``TARGET_DIR / "x.urdf"``."""
+
+DEPLOYMENT_SCENARIOS: tuple[str, ...] = ("none", "center", "single", "double")
+"""Packaged deployment scenarios (thesis Chapter 3), one per configuration."""
+
+CAPTURE_SCENARIOS: tuple[str, ...] = (
+    "free", "open_loop", "pd", "gain_scheduled", "gain_scheduled_station_keeping",
+)
+"""Packaged capture scenarios (thesis Chapter 4): double tether, target, a control law each."""
 
 _DIVISIBILITY_RTOL = 1e-9
 _MIN_NODES_PER_SIDE = 3
@@ -130,6 +154,14 @@ def _coerce(value: object, kind: Any, path: str) -> object:
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise ScenarioError(f"expected an integer, got {_describe(value)}", path)
         return int(value)
+    if typing.get_origin(kind) is tuple:
+        items = typing.get_args(kind)
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+            raise ScenarioError(f"expected a list of {len(items)} numbers, got {_describe(value)}", path)
+        if len(value) != len(items):
+            raise ScenarioError(f"expected a list of {len(items)} numbers, got {len(value)}: "
+                                f"{_describe(list(value))}", path)
+        return tuple(_coerce(v, k, f"{path}[{i}]") for i, (v, k) in enumerate(zip(value, items)))
     if kind is str:
         if not isinstance(value, str):
             raise ScenarioError(f"expected a string, got {_describe(value)}", path)
@@ -375,6 +407,88 @@ class MetricsParams(_Validated):
     area_threshold: float = _param(0.8, gt=0.0, le=1.0)
     plane_z_m: float = -22.0
     plane_distance_m: float = _non_negative(1.0)
+    # capture criteria (thesis section 4.1.2): once closure has started, a rise of the area
+    # ratio A/L^2 by this much above its running minimum counts as slip-off
+    slip_area_increase: float = _positive(0.05)
+
+
+Vector3 = tuple[float, float, float]
+_PACKAGED_TARGET = re.compile(r"[\w-]+")
+
+
+@dataclass(frozen=True)
+class TargetParams(_Validated):
+    """Target debris: its URDF and initial state (thesis Table 4.1, section 4.1.3).
+
+    `urdf` is either a bare name (``zenit2``), meaning the packaged
+    ``tethered_net_sim/targets/<name>.urdf``, or a path to a URDF file. A relative path is
+    taken from the scenario file's directory when loaded from a file (from the working
+    directory otherwise) and stored made absolute, so `urdf_path` does not depend on where it
+    is called from. The file must exist.
+
+    Pose and velocities are in the frame of Fig 2.7 (origin at the stowed net, z towards the
+    chaser); ``orientation_rpy_deg`` is URDF's fixed-axis roll, pitch, yaw.
+    """
+
+    SECTION: ClassVar[str] = "target"
+
+    urdf: str = "zenit2"
+    position_m: Vector3 = (1.1, -0.65, -23.95)
+    orientation_rpy_deg: Vector3 = (0.0, 0.0, 90.0)
+    velocity_m_s: Vector3 = (0.0, 0.0, 0.0)
+    angular_velocity_rad_s: Vector3 = (0.0, 0.0, 0.0)
+
+    def _check_consistency(self) -> None:
+        if not self.urdf.strip():
+            raise ScenarioError("must name a packaged target or a URDF file, got ''", self._path("urdf"))
+        if not self.is_packaged:
+            absolute = str(Path(self.urdf).expanduser().absolute())
+            object.__setattr__(self, "urdf", absolute)
+        path = self.urdf_path()
+        if path.is_file():
+            return
+        if self.is_packaged:
+            known = ", ".join(available_targets()) or "none"
+            raise ScenarioError(
+                f"unknown packaged target {self.urdf!r}: no {path} (available: {known}; "
+                "or give a path to a .urdf file)",
+                self._path("urdf"),
+            )
+        raise ScenarioError(f"no such URDF file: {path}", self._path("urdf"))
+
+    @property
+    def is_packaged(self) -> bool:
+        """True if `urdf` is a bare name of a packaged target rather than a path."""
+        return _PACKAGED_TARGET.fullmatch(self.urdf) is not None
+
+    def urdf_path(self) -> Path:
+        """The URDF file: ``TARGET_DIR/<name>.urdf`` for a bare name, else the path itself."""
+        if self.is_packaged:
+            return TARGET_DIR / f"{self.urdf}.urdf"
+        return Path(self.urdf)
+
+
+def available_targets() -> list[str]:
+    """Names of the packaged target URDFs, sorted."""
+    return sorted(p.stem for p in TARGET_DIR.glob("*.urdf"))
+
+
+@dataclass(frozen=True)
+class ContactParams(_Validated):
+    """Net/tether/corner-mass contact with the target (compliant normal force, Coulomb friction).
+
+    The thesis (Vortex) lists no contact parameters: these are assumptions. The tether's
+    capsule radius is `TetherParams.radius_m`.
+    """
+
+    SECTION: ClassVar[str] = "contact"
+
+    stiffness_n_m: float = _positive(1000.0)
+    damping_n_s_m: float = _non_negative(1.0)
+    friction_coefficient: float = _non_negative(0.3)
+    net_node_radius_m: float = _positive(0.01)
+    # an aluminium sphere of 0.75 kg (the corner mass): (3 m / (4 pi 2700 kg/m^3))^(1/3)
+    corner_mass_radius_m: float = _positive(0.0405)
 
 
 _SECTIONS: dict[str, type[_Validated]] = {
@@ -386,7 +500,12 @@ _SECTIONS: dict[str, type[_Validated]] = {
     "initial_conditions": InitialConditions,
     "simulation": SimulationParams,
     "metrics": MetricsParams,
+    "contact": ContactParams,
 }
+"""Sections always present (absent or empty in YAML: all defaults)."""
+_OPTIONAL_SECTIONS: dict[str, type[_Validated]] = {"target": TargetParams}
+"""Sections that may be absent or null (no such part); a mapping gives its defaults."""
+_CONTROL = "control"
 _TOP_LEVEL_SCALARS = ("name", "configuration")
 
 
@@ -406,14 +525,28 @@ class Scenario(_Validated):
     initial_conditions: InitialConditions = field(default_factory=InitialConditions)
     simulation: SimulationParams = field(default_factory=SimulationParams)
     metrics: MetricsParams = field(default_factory=MetricsParams)
+    contact: ContactParams = field(default_factory=ContactParams)
+    target: TargetParams | None = None
+    control: ControlConfig | None = None
 
     def __post_init__(self) -> None:
+        # ControlConfig is only imported for type checkers; it is not needed to read these hints
+        hints = typing.get_type_hints(Scenario, localns={"ControlConfig": object})
         for key in _TOP_LEVEL_SCALARS:
-            hint = typing.get_type_hints(Scenario)[key]
-            object.__setattr__(self, key, _coerce(getattr(self, key), hint, key))
+            object.__setattr__(self, key, _coerce(getattr(self, key), hints[key], key))
         for key, cls in _SECTIONS.items():
             if not isinstance(getattr(self, key), cls):
                 raise ScenarioError(f"expected {cls.__name__}, got {_describe(getattr(self, key))}", key)
+        for key, cls in _OPTIONAL_SECTIONS.items():
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, cls):
+                raise ScenarioError(f"expected {cls.__name__} or None, got {_describe(value)}", key)
+        if self.control is not None:
+            from controllers.config import ControlConfig  # present: something built a control config
+
+            if not isinstance(self.control, ControlConfig):
+                raise ScenarioError(f"expected ControlConfig or None, got {_describe(self.control)}",
+                                    _CONTROL)
 
     @property
     def winch_effective_radius_m(self) -> float:
@@ -453,43 +586,94 @@ def _from_dict(data: Mapping[str, Any] | None, source: str) -> Scenario:
         data = {}
     if not isinstance(data, Mapping):
         raise ScenarioError(f"top level must be a mapping of sections, got {_describe(data)}")
-    allowed = [*_TOP_LEVEL_SCALARS, *_SECTIONS]
+    allowed = [*_TOP_LEVEL_SCALARS, *_SECTIONS, *_OPTIONAL_SECTIONS, _CONTROL]
     for key in data:
         if key not in allowed:
             raise ScenarioError(f"unknown key (known: {_known(allowed)})", str(key))
 
+    from_file = source.endswith((".yaml", ".yml"))
     kwargs: dict[str, Any] = {}
-    for key, cls in _SECTIONS.items():
+    for key, cls in {**_SECTIONS, **_OPTIONAL_SECTIONS}.items():
         raw = data.get(key)
-        if raw is None:  # absent, or a section left empty in YAML
-            raw = {}
+        if raw is None:
+            if key in _OPTIONAL_SECTIONS:  # absent or null: no such part
+                kwargs[key] = None
+                continue
+            raw = {}  # absent, or a section left empty in YAML
         if not isinstance(raw, Mapping):
             raise ScenarioError(f"expected a mapping, got {_describe(raw)}", key)
         names = _section_keys(cls)
         for sub in raw:
             if sub not in names:
                 raise ScenarioError(f"unknown key (known: {_known(names)})", f"{key}.{sub}")
+        if cls is TargetParams and from_file:
+            raw = _urdf_relative_to(raw, Path(source).parent)
         kwargs[key] = cls(**raw)
+    kwargs[_CONTROL] = _control_from_dict(data.get(_CONTROL))
 
     configuration = data.get("configuration", Scenario.configuration)
     kwargs["configuration"] = configuration
     if "name" in data:
         kwargs["name"] = data["name"]
-    elif source.endswith((".yaml", ".yml")):
+    elif from_file:
         kwargs["name"] = Path(source).stem
     else:
         kwargs["name"] = configuration if isinstance(configuration, str) else Scenario.name
     return Scenario(**kwargs)
 
 
+def _urdf_relative_to(raw: Mapping[str, Any], base: Path) -> Mapping[str, Any]:
+    """A relative `target.urdf` path written in a scenario file means relative to that file."""
+    urdf = raw.get("urdf")
+    if not isinstance(urdf, str) or not urdf.strip() or _PACKAGED_TARGET.fullmatch(urdf):
+        return raw  # packaged name, absent, or bad (TargetParams reports it)
+    path = Path(urdf).expanduser()
+    if path.is_absolute():
+        return raw
+    return {**raw, "urdf": str((base / path).absolute())}
+
+
+def _control_from_dict(raw: Any) -> ControlConfig | None:
+    """Validate the ``control`` section with the controllers package, which owns its layout."""
+    if raw is None:  # absent or null: no control law
+        return None
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(f"expected a mapping, got {_describe(raw)}", _CONTROL)
+    try:
+        from controllers.config import ControllerConfigError, control_config_from_dict
+    except ImportError as err:
+        raise ScenarioError(f"control laws are not available: {err}", _CONTROL) from None
+    try:
+        return control_config_from_dict(raw, path=_CONTROL)
+    except ControllerConfigError as err:
+        key_path = err.key_path or _CONTROL
+        if key_path != _CONTROL and not key_path.startswith((f"{_CONTROL}.", f"{_CONTROL}[")):
+            key_path = f"{_CONTROL}.{key_path}"  # a check that did not know its section
+        raise ScenarioError(err.reason, key_path) from None
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists, recursively: YAML- and JSON-ready, and read back the same."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     """Every resolved parameter as plain Python types (YAML/JSON ready).
 
-    ``scenario_from_dict(scenario_to_dict(s)) == s``.
+    ``scenario_from_dict(scenario_to_dict(s)) == s``. ``target`` and ``control`` are None
+    when the scenario has none; ``control`` is the control configuration's own ``to_dict()``.
     """
     out: dict[str, Any] = {key: getattr(scenario, key) for key in _TOP_LEVEL_SCALARS}
     for key in _SECTIONS:
-        out[key] = dataclasses.asdict(getattr(scenario, key))
+        out[key] = _plain(dataclasses.asdict(getattr(scenario, key)))
+    for key in _OPTIONAL_SECTIONS:
+        value = getattr(scenario, key)
+        out[key] = None if value is None else _plain(dataclasses.asdict(value))
+    out[_CONTROL] = None if scenario.control is None else scenario.control.to_dict()
     return out
 
 
@@ -568,20 +752,26 @@ def _apply_overrides(data: Any, overrides: Mapping[str, object], source: str) ->
     if not isinstance(data, Mapping):
         raise ScenarioError(f"top level must be a mapping of sections, got {_describe(data)}", source=source)
     merged: dict[str, Any] = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in data.items()}
+    sections = {**_SECTIONS, **_OPTIONAL_SECTIONS}
     for dotted, value in overrides.items():
         parts = str(dotted).split(".")
-        if len(parts) == 1 and parts[0] in _TOP_LEVEL_SCALARS:
-            merged[parts[0]] = value
+        if len(parts) == 1 and parts[0] in (*_TOP_LEVEL_SCALARS, *_OPTIONAL_SECTIONS, _CONTROL):
+            merged[parts[0]] = value  # a scalar, or a whole optional section (null: none)
             continue
-        if len(parts) != 2 or parts[0] not in _SECTIONS:
-            known = [*_TOP_LEVEL_SCALARS, *(f"{s}.<key>" for s in _SECTIONS)]
+        if parts[0] == _CONTROL and len(parts) >= 2 and all(parts):
+            # any depth; the controllers package validates the keys and names the bad one
+            merged[_CONTROL] = _set_nested(merged.get(_CONTROL), parts[1:], value)
+            continue
+        if len(parts) != 2 or parts[0] not in sections:
+            known = [*_TOP_LEVEL_SCALARS, *(f"{s}.<key>" for s in sections), *_OPTIONAL_SECTIONS,
+                     _CONTROL, f"{_CONTROL}.<key>[.<key>...]"]
             raise ScenarioError(f"unknown override key (known: {_known(known)})", str(dotted))
         section, key = parts
-        names = _section_keys(_SECTIONS[section])
+        names = _section_keys(sections[section])
         if key not in names:
             raise ScenarioError(f"unknown key (known: {_known(names)})", str(dotted))
         current = merged.get(section)
-        if current is None:
+        if current is None:  # an absent optional section is created by setting one of its keys
             current = {}
         if not isinstance(current, dict):  # let validation report the bad section
             continue
@@ -589,11 +779,24 @@ def _apply_overrides(data: Any, overrides: Mapping[str, object], source: str) ->
     return merged
 
 
+def _set_nested(current: Any, keys: list[str], value: object) -> Any:
+    """`current` with ``current[k0][k1]... = value``, copying the mappings on the way."""
+    if current is None:
+        current = {}
+    if not isinstance(current, Mapping):  # let validation report the bad section
+        return current
+    head, *rest = keys
+    return {**current, head: _set_nested(current.get(head), rest, value) if rest else value}
+
+
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, object] | None = None) -> Scenario:
     """Load a scenario file (a path, or the name of a packaged scenario).
 
     `overrides` maps dotted keys such as ``"simulation.duration_s"`` to values;
     they replace the file's values before validation, so they obey the same rules.
+    Setting a key of an absent ``target`` section adds a target with defaults for the rest;
+    ``target``/``control`` alone replace the whole section (``None`` removes it);
+    ``control.`` keys go to any depth (``control.pd.kp_rad_s_per_n``).
     """
     path = _resolve_path(name_or_path)
     source = str(path)

@@ -154,6 +154,37 @@ class Simulation:
         self.cable[K.C_REMOVE] = REMOVE_FRACTION
         self.cable[K.C_INSERT] = INSERT_FRACTION
 
+        self.cable[K.C_RADIUS] = tp.radius_m
+
+        # contact with the target (none: zero shapes, and the kernel skips it)
+        cp = scenario.contact
+        self.f_ext = np.zeros((capacity, 3))
+        self.radius = np.full(capacity, tp.radius_m)
+        self.radius[:n_net] = cp.net_node_radius_m
+        self.radius[self.net.corner_mass_nodes] = cp.corner_mass_radius_m
+        self.radius[self.anchor_slots] = 0.0
+        geometry = self.rigid.target_geometry
+        self.target_geometry = geometry
+        self.shapes = geometry.shapes.copy() if geometry is not None else np.zeros((0, 16))
+        self.contact = np.zeros(K.CONTACT_FIELDS)
+        self.contact[K.K_STIFFNESS] = cp.stiffness_n_m
+        self.contact[K.K_DAMPING] = cp.damping_n_s_m
+        self.contact[K.K_FRICTION] = cp.friction_coefficient
+        if geometry is not None:
+            # sample spacing a quarter of the thinnest part: the first sample inside a part is
+            # then nearer the face it entered by than the one opposite
+            self.contact[K.K_SWEEP] = 0.25 * geometry.min_feature_m
+            self.contact[K.K_BOUND] = geometry.bounding_radius_m
+        self.tgt = self.rigid.target_state if geometry is not None else np.zeros(K.TARGET_FIELDS)
+        self.ct_lam = np.zeros(capacity)
+        self.ct_state = np.zeros((capacity, K.CONTACT_STATE_FIELDS))
+        self.span_lam = np.zeros((n_tethers, chain_cap))
+        self.span_state = np.zeros((n_tethers, chain_cap, K.CONTACT_STATE_FIELDS))
+        self.ct_out = np.zeros(K.CONTACT_OUT_FIELDS)
+        self.target_impulse_total_n_s = np.zeros(3)
+        self.target_angular_impulse_total_n_m_s = np.zeros(3)
+        self.first_contact_time_s: float | None = None
+
         self.step_count = 0
         self._accel = (0.0, 0.0, 0.0)
         self.last_force_n = (0.0, 0.0, 0.0)
@@ -185,6 +216,11 @@ class Simulation:
         if mode == "locked":
             self.winch[K.W_OMEGA] = 0.0
 
+    def set_station_keeping(self, enabled: bool) -> None:
+        """Fix the chaser where it is from now on (the thesis' emulated thruster control), or
+        release it."""
+        self.rigid.set_station_keeping(enabled)
+
     def step(self) -> None:
         rigid = self.rigid
         pos, vel = rigid.anchor_state()
@@ -199,6 +235,8 @@ class Simulation:
             self.sp_rest, self.anchor_base, self.lam, self.ent_tension,
             self.anchor_pos, self.anchor_vel, self.impulse, self.winch, self.cable,
             self.pool, self.pool_n, self.first_tether_particle,
+            self.f_ext, self.radius, self.shapes, self.tgt, self.contact, self.ct_lam,
+            self.ct_state, self.span_lam, self.span_state, self.ct_out,
             self.dt_s, self.n_substeps, self.n_iterations)
         if status != K.OK:
             raise RuntimeError(
@@ -209,7 +247,17 @@ class Simulation:
         j = self.impulse[0] if self.n_tethers == 1 else self.impulse.sum(axis=0)
         force = (j[0] * inv_dt, j[1] * inv_dt, j[2] * inv_dt)
         self.last_force_n = force
-        rigid.step(force, pos)
+        if self.target_geometry is not None:
+            out = self.ct_out
+            t_force = (out[0] * inv_dt, out[1] * inv_dt, out[2] * inv_dt)
+            t_torque = (out[3] * inv_dt, out[4] * inv_dt, out[5] * inv_dt)
+            self.target_impulse_total_n_s += out[0:3]
+            self.target_angular_impulse_total_n_m_s += out[3:6]
+            if self.first_contact_time_s is None and out[K.O_CONTACTS] > 0:
+                self.first_contact_time_s = (self.step_count + 1) * self.dt_s
+            rigid.step(force, pos, t_force, t_torque)
+        else:
+            rigid.step(force, pos)
         v_after = rigid._lin
         self._accel = ((v_after[0] - v_before[0]) * inv_dt, (v_after[1] - v_before[1]) * inv_dt,
                        (v_after[2] - v_before[2]) * inv_dt)

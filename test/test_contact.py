@@ -1,0 +1,210 @@
+"""Net-target contact: Kelvin-Voigt normal force, Coulomb friction, no tunnelling, the reaction
+on the target, and the station-keeping chaser."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _bench import ParticleBench
+from tethered_net_sim import kernels as K
+from tethered_net_sim.scenario import load_scenario
+from tethered_net_sim.simulation import Simulation
+from tethered_net_sim.target_model import (TargetModelError, load_target_geometry, rpy_matrix)
+
+DATA = Path(__file__).parent / "data"
+ZENIT = Path(__file__).parent.parent / "tethered_net_sim" / "targets" / "zenit2.urdf"
+NODE_KG = 0.002      # about a net node (1.12 kg / 529)
+NODE_R = 0.01
+
+
+def _zenit_bench(**kw) -> tuple[ParticleBench, float]:
+    g = load_target_geometry(ZENIT)
+    bench = ParticleBench(g.shapes, [NODE_KG], NODE_R, bound_m=g.bounding_radius_m,
+                          sweep_m=0.25 * g.min_feature_m, **kw)
+    top = 1.95 + NODE_R   # top of the main body (axis along the body's y) plus the node radius
+    return bench, top
+
+
+def test_zenit_urdf_matches_the_thesis():
+    g = load_target_geometry(ZENIT)
+    assert g.mass_kg == 9000.0
+    assert g.inertia_kg_m2 == (94880.0, 46295.5, 94880.0)       # Eq 4.1
+    ys = []
+    radii = []
+    for row in g.shapes:
+        axis = row[4:13].reshape(3, 3)[:, 2]
+        assert abs(abs(axis[1]) - 1.0) < 1e-12                  # along the body's y
+        ys += [row[2] - row[14], row[2] + row[14]]
+        radii.append(row[13])
+    assert max(ys) - min(ys) == pytest.approx(11.0)              # 11 m long
+    assert 2 * max(radii) == pytest.approx(3.9)                  # 3.9 m across
+
+
+def test_bad_urdf_is_named(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot><link name='a'><inertial><mass value='1'/>"
+                   "<inertia ixx='1' iyy='1' izz='1'/></inertial>"
+                   "<collision><geometry><mesh filename='x.stl'/></geometry></collision>"
+                   "</link></robot>")
+    with pytest.raises(TargetModelError, match="mesh"):
+        load_target_geometry(bad)
+    (tmp_path / "junk.urdf").write_text("not xml")
+    with pytest.raises(TargetModelError, match="junk.urdf"):
+        load_target_geometry(tmp_path / "junk.urdf")
+
+
+def test_node_pressed_onto_target_gets_the_kelvin_voigt_force():
+    """At rest under a steady push F the contact force is F and the penetration F/k."""
+    for k_n, force in ((1000.0, 1.0), (5000.0, 0.2)):
+        bench, top = _zenit_bench(stiffness=k_n, damping=1.0)
+        bench.x[0] = [0.0, 1.5, top + 0.001]
+        bench.f_ext[0] = [0.0, 0.0, -force]
+        for _ in range(3000):
+            out = bench.step()
+        penetration = top - bench.x[0, 2]
+        assert penetration == pytest.approx(force / k_n, rel=1e-6)
+        assert out[K.O_NORMAL_FORCE] == pytest.approx(force, rel=1e-6)
+        assert out[K.O_IMPULSE + 2] == pytest.approx(-force * bench.dt, rel=1e-6)
+
+
+def test_contact_force_is_stiffness_times_depth_plus_damping_times_rate():
+    """During an impact, at every step in contact: F = k d + c d', with d and d' the end-of-step
+    penetration and its rate (the implicit Kelvin-Voigt law), until the force would pull."""
+    k_n, c_n = 1000.0, 1.0
+    bench, top = _zenit_bench(stiffness=k_n, damping=c_n, mu=0.0)
+    bench.x[0] = [0.0, 1.5, top + 0.0015]
+    bench.v[0] = [0.0, 0.0, -2.0]
+    checked = 0
+    for _ in range(40):
+        out = bench.step()
+        depth = top - bench.x[0, 2]
+        rate = -bench.v[0, 2]
+        expected = k_n * depth + c_n * rate
+        if out[K.O_CONTACTS] > 0 and expected > 0:
+            assert out[K.O_NORMAL_FORCE] == pytest.approx(expected, rel=1e-9)
+            checked += 1
+    assert checked >= 3
+
+
+def _reference_impact(m, k, c, v0, dt=1e-7):
+    """Explicit small-step integration of m d'' = -max(0, k d + c d') from d = 0, d' = v0."""
+    d, rate, d_max = 0.0, v0, 0.0
+    while True:
+        f = max(0.0, k * d + c * rate) if d > 0.0 else 0.0
+        rate -= f / m * dt
+        d += rate * dt
+        d_max = max(d_max, d)
+        if d < 0.0 and rate < 0.0:
+            return d_max, -rate
+
+
+@pytest.mark.parametrize("damping", [0.0, 1.0])
+def test_impact_converges_to_the_small_step_reference(damping):
+    """At small substeps the implicit contact reproduces the Kelvin-Voigt ODE: peak
+    penetration and rebound speed within 3 % of a 0.1 us explicit reference (the residual is
+    the contact's start falling within a substep)."""
+    k_n, v0 = 1000.0, 2.0
+    d_ref, v_ref = _reference_impact(NODE_KG, k_n, damping, v0)
+    bench, top = _zenit_bench(stiffness=k_n, damping=damping, mu=0.0, n_sub=100)
+    bench.x[0] = [0.0, 1.5, top + 1e-6]
+    bench.v[0] = [0.0, 0.0, -v0]
+    d_max = 0.0
+    for _ in range(30):
+        bench.step()
+        d_max = max(d_max, top - bench.x[0, 2])
+    assert d_max == pytest.approx(d_ref, rel=0.03)
+    assert bench.v[0, 2] == pytest.approx(v_ref, rel=0.03)
+
+
+MU = 0.3
+
+
+@pytest.mark.parametrize("offset_deg", [-3.0, 3.0])
+def test_friction_holds_below_the_friction_angle_and_slides_above(offset_deg):
+    g = load_target_geometry(DATA / "plate.urdf")
+    theta = math.atan(MU) + math.radians(offset_deg)
+    rot = rpy_matrix(0.0, theta, 0.0)
+    bench = ParticleBench(g.shapes, [NODE_KG], NODE_R, mu=MU, rotation=rot,
+                          bound_m=g.bounding_radius_m, sweep_m=0.25 * g.min_feature_m)
+    normal = rot @ np.array([0.0, 0.0, 1.0])
+    downhill = rot @ np.array([1.0, 0.0, 0.0])
+    weight = NODE_KG * 9.81
+    bench.x[0] = normal * (0.01 + NODE_R)
+    bench.f_ext[0] = [0.0, 0.0, -weight]
+    track = []
+    for _ in range(1000):
+        bench.step()
+        track.append(bench.x[0] @ downhill)
+    track = np.array(track) - track[0]
+    if offset_deg < 0:
+        assert abs(track[-1]) < 1e-5                       # stuck (settling only)
+    else:
+        t = np.arange(1, 1001) * bench.dt
+        accel = 2 * (track[-1] - track[499]) / (t[-1] ** 2 - t[499] ** 2)
+        expected = 9.81 * (math.sin(theta) - MU * math.cos(theta))
+        assert accel == pytest.approx(expected, rel=0.01)  # Coulomb: g (sin - mu cos)
+
+
+def test_fast_node_does_not_tunnel_through_a_thin_plate():
+    """A node at 100 m/s crosses 5 plate thicknesses per step: the swept test catches it and the
+    contact, kept in the plate's frame, pushes it back out the side it came in by."""
+    g = load_target_geometry(DATA / "plate.urdf")
+    bench = ParticleBench(g.shapes, [NODE_KG], NODE_R, bound_m=g.bounding_radius_m,
+                          sweep_m=0.25 * g.min_feature_m)
+    bench.x[0] = [0.0, 0.0, 1.0]
+    bench.v[0] = [0.0, 0.0, -100.0]
+    lowest = 1.0
+    for _ in range(100):
+        bench.step()
+        lowest = min(lowest, bench.x[0, 2])
+    assert bench.x[0, 2] > 0.01 + NODE_R     # back above the plate
+    assert bench.v[0, 2] > 0.0               # moving away
+    assert lowest > -0.01 - NODE_R           # never came out below it
+
+
+def _capture_sim(duration_s: float, **overrides) -> Simulation:
+    # the target brought up to 6 m below the stowed net so that the net reaches it in ~4 s
+    scenario = load_scenario("free", {"target.position_m": [1.1, -0.65, -6.5], **overrides})
+    return Simulation(scenario, duration_s)
+
+
+def test_target_momentum_change_equals_the_impulse_the_net_gave_it():
+    with _capture_sim(7.0) as sim:
+        rigid = sim.rigid
+        m_t = rigid.target_geometry.mass_kg
+        p0 = sim.linear_momentum_n_s() + m_t * rigid.target_velocity_m_s
+        h0 = rigid.target_angular_momentum_n_m_s()
+        sim.run(7.0)
+        assert sim.first_contact_time_s is not None
+        impulse = sim.target_impulse_total_n_s
+        assert np.linalg.norm(impulse) > 0.005                   # the net really hit it
+        dp = m_t * rigid.target_velocity_m_s
+        assert dp == pytest.approx(impulse, rel=1e-9, abs=1e-12)
+        # total momentum of net, tethers, chaser and target: conserved
+        p1 = sim.linear_momentum_n_s() + dp
+        assert np.abs(p1 - p0).max() < 1e-8
+        # angular impulse about the centre of mass changes the target's angular momentum
+        dh = rigid.target_angular_momentum_n_m_s() - h0
+        ang = sim.target_angular_impulse_total_n_m_s
+        assert np.linalg.norm(ang) > 1e-3
+        assert np.abs(dh - ang).max() < 1e-6 * max(1.0, np.linalg.norm(ang)) + 1e-9
+
+
+def test_fixed_chaser_does_not_move_while_the_winch_pulls():
+    with _capture_sim(3.0) as sim:
+        sim.run(1.0)
+        sim.set_station_keeping(True)
+        held = sim.rigid.position_m
+        sim.set_winch_command("velocity", 1.0 / sim.winch_radius_m)   # reel in at 1 m/s
+        pulled = 0.0
+        for _ in range(1500):
+            sim.step()
+            pulled = max(pulled, np.linalg.norm(sim.last_force_n))
+            assert np.abs(sim.rigid.position_m - held).max() < 1e-9
+        assert pulled > 0.01                                  # the tether did pull on it
+        sim.set_station_keeping(False)
+        sim.run(0.5)
+        assert np.abs(sim.rigid.position_m - held).max() > 0.0  # released: free again

@@ -1,0 +1,152 @@
+"""Capture figures in the layout of thesis Figs 4.4-4.8 and Fig 4.7-style snapshots."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .capture import CaptureResult, Snapshot  # noqa: E402
+from .target_model import TargetGeometry  # noqa: E402
+
+# how each event is drawn: the thesis marks spool-out with a black and closure with a red
+# dashed line
+_EVENT_STYLE = {
+    "first_contact": ("tab:purple", ":", "first contact"),
+    "station_keeping:on": ("tab:green", "--", "station-keeping on"),
+    "station_keeping:off": ("tab:green", ":", "station-keeping off"),
+}
+
+
+def _event_style(label: str) -> tuple[str, str, str]:
+    if label in _EVENT_STYLE:
+        return _EVENT_STYLE[label]
+    if label.startswith("phase:"):
+        phase = label.split(":", 1)[1]
+        if "closure" in phase or phase == "pd":
+            return "tab:red", "--", phase
+        if phase == "locked":
+            return "tab:blue", "--", phase
+        return "black", "--", phase
+    if label.startswith("gain_stage:"):
+        return "tab:orange", "-.", "gain stage " + label.split(":", 1)[1]
+    return "grey", ":", label
+
+
+def _mark_events(ax, events) -> None:
+    for t, label in events:
+        if label in ("phase:initial", "phase:free_deployment") or t <= 0.0:
+            continue
+        colour, style, _ = _event_style(label)
+        ax.axvline(t, color=colour, linestyle=style, linewidth=0.9)
+
+
+def plot_capture(result: CaptureResult, path: Path) -> Path:
+    """Winch rate, tether length, winch torque and chaser position against time."""
+    s = result.series
+    t = s["time_s"]
+    fig, axes = plt.subplots(4, 1, figsize=(8.5, 10.5), sharex=True)
+    ax = axes[0]
+    ax.plot(t, s["winch_rate_rad_s"], label="measured", linewidth=1.0)
+    ax.plot(t, s["winch_rate_cmd_rad_s"], "k--", label="commanded", linewidth=0.9)
+    ax.set_ylabel(r"$\omega_w$ (rad/s), >0 reels in")
+    ax.set_title(f"(a) winch angular velocity: {result.scenario.name}")
+    ax.legend(loc="best", fontsize=8)
+    ax = axes[1]
+    ax.plot(t, s["tether_length_max_m"], label="L_t (longest tether)")
+    for level, style in ((36.0, "--"), (33.0, ":")):
+        ax.axhline(level, color="grey", linestyle=style, linewidth=0.8)
+    ax.set_ylabel(r"$L_t$ (m)")
+    ax.set_title("(b) tether length (dashed 36 m, dotted 33 m: gain-scheduling thresholds)")
+    ax = axes[2]
+    ax.plot(t, s["winch_torque_n_m"], color="tab:brown", linewidth=1.0)
+    ax.set_ylabel(r"$\tau_w$ (N m), >0 reels in")
+    ax.set_title("(c) winch torque")
+    ax = axes[3]
+    ax.plot(t, s["chaser_z_m"] - s["chaser_z_m"][0], color="tab:green")
+    ax.set_ylabel(r"$\Delta z_{ch}$ (m)")
+    ax.set_xlabel("time (s)")
+    ax.set_title("(d) chaser vertical position change")
+    ax2 = ax.twinx()
+    ax2.plot(t, s["chaser_az_m_s2"], color="tab:grey", linewidth=0.5, alpha=0.6)
+    ax2.set_ylabel(r"$a_z$ (m/s$^2$)", color="tab:grey")
+    handles = []
+    seen = set()
+    for a in axes:
+        _mark_events(a, result.events)
+        a.grid(True, alpha=0.3)
+    for _, label in result.events:
+        colour, style, text = _event_style(label)
+        if text in seen or label in ("phase:initial", "phase:free_deployment"):
+            continue
+        seen.add(text)
+        handles.append(plt.Line2D([], [], color=colour, linestyle=style, label=text))
+    if handles:
+        fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _cylinder_lines(row: np.ndarray, rot: np.ndarray, centre: np.ndarray, n: int = 24):
+    """Wireframe of a URDF cylinder shape row placed by the target's pose."""
+    shape_rot = rot @ row[4:13].reshape(3, 3)
+    c = centre + rot @ row[1:4]
+    r, half = row[13], row[14]
+    ang = np.linspace(0, 2 * np.pi, n + 1)
+    lines = []
+    for z in (-half, half):
+        ring = np.stack([r * np.cos(ang), r * np.sin(ang), np.full_like(ang, z)], axis=1)
+        lines.append(c + ring @ shape_rot.T)
+    for a in ang[:-1:3]:
+        seg = np.array([[r * np.cos(a), r * np.sin(a), -half], [r * np.cos(a), r * np.sin(a), half]])
+        lines.append(c + seg @ shape_rot.T)
+    return lines
+
+
+def plot_snapshots(result: CaptureResult, geometry: TargetGeometry | None, threads: np.ndarray,
+                   path: Path) -> Path | None:
+    """Side views of net, tethers, target and chaser at the recorded snapshot times."""
+    snaps: list[Snapshot] = result.snapshots
+    if not snaps:
+        return None
+    fig = plt.figure(figsize=(4.2 * len(snaps), 5.2))
+    for k, snap in enumerate(snaps):
+        ax = fig.add_subplot(1, len(snaps), k + 1, projection="3d")
+        x = snap.net_positions_m
+        seg = x[threads]
+        for a, b in seg:
+            ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], color="tab:blue", linewidth=0.3)
+        for pts in snap.tether_points_m:
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="tab:red", linewidth=0.8)
+        if geometry is not None:
+            for row in geometry.shapes:
+                if row[0] == 1.0:
+                    for line in _cylinder_lines(row, snap.target_rotation, snap.target_position_m):
+                        ax.plot(line[:, 0], line[:, 1], line[:, 2], color="dimgray",
+                                linewidth=0.6)
+        ch = snap.chaser_position_m
+        ax.scatter([ch[0]], [ch[1]], [ch[2]], color="black", marker="s", s=40)
+        ax.set_title(f"t = {snap.time_s:.1f} s")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+        ax.view_init(elev=8, azim=-60)
+        lo = np.minimum(x.min(axis=0), ch) - 1.0
+        hi = np.maximum(x.max(axis=0), ch) + 1.0
+        span = (hi - lo).max() / 2.0
+        mid = (hi + lo) / 2.0
+        ax.set_xlim(mid[0] - span, mid[0] + span)
+        ax.set_ylim(mid[1] - span, mid[1] + span)
+        ax.set_zlim(mid[2] - span, mid[2] + span)
+    fig.suptitle(f"{result.scenario.name}: net (blue), tethers (red), target, chaser (square)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

@@ -1,0 +1,113 @@
+# Capture scenario, open loop winch control (thesis section 4.2, Fig 4.4): free deployment,
+# controlled spooling-out from 15 s, closure from 24 s, winch locked at 57 s.
+#
+# Every key below is written out with its default; any of them may be left out.
+# Units are in the key names. All capture scenarios use the double tether-actuated closing
+# mechanism; the initial conditions are Table 4.1 (= Table 3.2), the target is the thesis'
+# section 4.1.3. double.yaml explains the deployment sections.
+#
+# The thesis gives no damping ratio for the net threads or the tether (damping_ratio 0.1 is an
+# assumption), and Vortex's contact parameters are not listed (the contact section is ours).
+
+name: open_loop                 # free text label for outputs (defaults to the file stem)
+configuration: double           # none | center | single | double: how the net is tethered (Chapter 4: double)
+
+net:                            # square net of threads (Table 3.1)
+  side_length_m: 22.0           # [m] side L of the square net
+  mesh_length_m: 1.0            # [m] mesh size; side/mesh must be an integer, N = side/mesh + 1 nodes per side
+  thread_radius_m: 0.0005       # [m] radius of a net thread
+  youngs_modulus_pa: 70.0e+9    # [Pa] Young's modulus of the thread material
+  density_kg_m3: 1390.0         # [kg/m^3] density of the thread material
+  damping_ratio: 0.1            # [-] thread damping ratio (assumption, not in the thesis)
+
+corner_masses:                  # the four bullets that pull the net open (Table 3.1)
+  mass_kg: 0.75                 # [kg] mass of each corner mass
+  thread_length_m: 1.414        # [m] length of the thread joining it to the net corner
+  thread_radius_m: 0.0007       # [m] radius of that thread
+
+tether:                         # tether(s) from winch to net (Table 3.1)
+  radius_m: 0.002               # [m] tether radius r_t (also its contact capsule radius)
+  youngs_modulus_pa: 70.0e+9    # [Pa] Young's modulus of the tether
+  # [kg/m^3] density of the tether: NOT Table 3.1's 1390. The thesis' own mass ratio
+  # M_CM/M_total = 0.7 (section 3.3, with M_CM = 3 kg, M_net = 1.12 kg) leaves 0.166 kg for the
+  # 88 m of perimeter tether: 1.88 g/m, i.e. 149.8 kg/m^3 at r_t = 2 mm (Table 3.1's values
+  # give 17.5 g/m, and with them the net stops short of the target: README, capture section).
+  density_kg_m3: 149.8
+  damping_ratio: 0.1            # [-] tether damping ratio (assumption, not in the thesis)
+  section_length_m: 0.1         # [m] length of one tether section: Table 3.1's l_sec
+  perimeter_ring_count: 16      # [-] rings on the net perimeter; even, double gives each tether half
+  initial_layout: folded        # folded: the deployed route's length stowed with the net (slack);
+                                # threaded: laid unstretched through the stowed rings (README)
+
+chaser:                         # chaser spacecraft, a cube (Table 3.1)
+  side_length_m: 1.5            # [m] side of the cube
+  mass_kg: 1600.0               # [kg] chaser mass
+
+winch:                          # winch drum on the chaser (Table 3.1)
+  mass_kg: 0.1                  # [kg] drum mass m_w (inertia 0.5 m_w r_w^2)
+  radius_m: 0.05                # [m] drum radius r_w (lever arm r_w + r_t)
+  length_m: 0.14                # [m] drum length
+  mode: free                    # free | locked | velocity: how the drum is driven without a
+                                # control law; the law's commands replace it
+  commanded_rate_rad_s: 0.0     # [rad/s] drum rate in velocity mode; positive reels in
+  max_torque_n_m: 50.0          # [N m] drive torque limit
+  max_rate_rad_s: 200.0         # [rad/s] drum rate limit
+
+initial_conditions:             # launch state (Table 4.1 = Table 3.2)
+  corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
+  shooting_angle_deg: 40.0      # [deg] shooting angle of the corner masses, 0 <= x < 90
+  net_speed_m_s: 0.0            # [m/s] initial speed of the stowed net
+  stowing_ratio: 0.1            # [-] stowed net size / deployed size, 0 < x <= 1
+  chaser_distance_m: 2.0        # [m] distance from the chaser to the stowed net
+
+target:                         # target debris (Table 4.1, section 4.1.3); null or absent: no target
+  urdf: zenit2                  # packaged name (tethered_net_sim/targets/<name>.urdf) or a .urdf path
+                                # (relative paths are from this file's directory)
+  position_m: [1.1, -0.65, -23.95]      # [m] centre of mass r_G; its top is at z = -22 (d_target = 22 m)
+  orientation_rpy_deg: [0.0, 0.0, 90.0] # [deg] fixed-axis roll, pitch, yaw: main cylinder axis in the
+                                        # xy-plane, crossing the net's deployment axis (Fig 4.2)
+  velocity_m_s: [0.0, 0.0, 0.0]         # [m/s] initial velocity (constant distance to the chaser)
+  angular_velocity_rad_s: [0.0, 0.0, 0.0]  # [rad/s] initial angular velocity (zero, section 4.1.3)
+
+contact:                        # net/tether/corner-mass contact with the target
+                                # The thesis (Vortex) lists no contact parameters:
+                                # all of these are our assumptions.
+  stiffness_n_m: 1000.0         # [N/m] normal contact stiffness (compliant penalty)
+  damping_n_s_m: 1.0            # [N s/m] normal contact damping
+  friction_coefficient: 0.3     # [-] Coulomb friction coefficient
+  net_node_radius_m: 0.01       # [m] contact radius of a net node
+  corner_mass_radius_m: 0.0405  # [m] contact radius of a corner mass: an aluminium sphere of 0.75 kg
+                                # (the tether's contact capsule radius is tether.radius_m)
+
+simulation:                     # integrator (simulator setting)
+  time_step_s: 0.001            # [s] outer time step
+  duration_s: 70.0              # [s] simulated time (Fig 4.4)
+  substeps: 1                   # [-] XPBD substeps per time step (README: sensitivity study)
+  iterations: 1                 # [-] solver iterations per substep
+  output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
+
+metrics:                        # deployment and capture metrics (simulator setting)
+  area_threshold: 0.8           # [-] area ratio A/L^2 counted as deployed (the threshold line of Fig. 3.2)
+  plane_z_m: -22.0              # [m] z of the plane the net is measured against (the target's top)
+  plane_distance_m: 1.0         # [m] distance from that plane that counts as reaching it
+  slip_area_increase: 0.05      # [-] rise of A/L^2 above its running minimum, after closure started,
+                                # that counts as slip-off (section 4.1.2)
+
+control:                        # winch control law (Chapter 4); validated by controllers.config
+  law: open_loop                # free | open_loop | pd | gain_scheduled; only that law's section may appear
+  open_loop:                    # open loop winch profile (section 4.2, Fig 4.4)
+    period_s: 0.1               # [s] control period
+    limits:                     # practical tether speed limits (Lanzani, section 4.2.2)
+      max_spool_out_m_s: 5.0    # [m/s] most paying-out speed (controlled deployment)
+      max_spool_in_m_s: 2.0     # [m/s] most reeling-in speed (retrieval)
+    segments:                   # each active from start_s to the next one; mode: free | locked | velocity;
+                                # a velocity segment gives spool_rate_m_s (> 0 pays out) or rate_rad_s
+                                # (> 0 reels in); phase labels logs; closing marks closure (capture criteria)
+      - {start_s: 0.0, mode: free, phase: free_deployment, closing: false}
+      - {start_s: 15.0, mode: velocity, spool_rate_m_s: 2.5, phase: spool_out, closing: false}
+      - {start_s: 18.0, mode: velocity, spool_rate_m_s: 1.0, phase: spool_out, closing: false}
+      # closure at -1.5 m/s (reel in) is our assumption: the thesis gives no number; it is
+      # inside the 2 m/s retrieval limit and below the 3 m/s at which it saw slip-off
+      - {start_s: 24.0, mode: velocity, spool_rate_m_s: -1.5, phase: closure, closing: true}
+      - {start_s: 57.0, mode: locked, phase: locked, closing: true}
+  station_keeping: null         # null: the chaser is never held fixed (gain_scheduled_station_keeping.yaml)
