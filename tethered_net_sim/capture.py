@@ -16,7 +16,8 @@ import numpy as np
 
 from controllers import Measurement, WinchCommand, make_law, make_station_keeping
 
-from .capture_criteria import CaptureVerdicts, evaluate_capture, far_side_heights_m
+from .capture_criteria import (CaptureVerdicts, enclosure_fraction, evaluate_capture,
+                               far_side_heights_m, net_triangles)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import Simulation
@@ -93,6 +94,10 @@ class _Sampler:
     def __init__(self, sim: Simulation):
         self.sim = sim
         self.perimeter = sim.net.perimeter_nodes
+        self.triangles = net_triangles(sim.net.nodes_per_side)
+        # the enclosure test costs ~10 ms: once a second of simulated time
+        self.enclosure_every = max(1, round(1.0 / sim.scenario.simulation.output_interval_s))
+        self.n_samples = 0
         self.columns: dict[str, list[float]] = {}
         self.lengths: list[np.ndarray] = []
 
@@ -130,6 +135,11 @@ class _Sampler:
         self.add("mouth_area_ratio", mouth_area_ratio(x, self.perimeter,
                                                       sim.scenario.net.side_length_m))
         self.add("perimeter_far_side_min_m", heights.min())
+        cover = math.nan
+        if self.n_samples % self.enclosure_every == 0:
+            cover = enclosure_fraction(x, self.triangles, tgt)
+        self.n_samples += 1
+        self.add("enclosure_fraction", cover)
         self.add("contacts", sim.ct_out[6])
         self.add("contact_normal_force_n", sim.ct_out[7])
         for k, axis in enumerate("xyz"):

@@ -10,19 +10,67 @@ The thesis states them qualitatively; here each is a verdict with the evidence t
 - slip-off: the mouth area A/L^2 grows again after closure was attempted: once it has fallen
   below its value at the start of the closure phase, a rise of more than
   `metrics.slip_area_increase` above its running minimum.
-- containment: from the first moment the mouth is closed around the target (every perimeter
-  node on the far side and the mouth's area smaller than the target's silhouette seen from the
-  chaser, so the target cannot pass through it) to the end of the run, it stays so.
+- containment: the target is inside the net when the net surrounds it: the fraction of
+  directions from the target's centre of mass whose ray meets the net's surface (its mesh
+  quads) is at least `ENCLOSED_FRACTION`. Contained: enclosed from some moment in the closure
+  phase to the end of the run. (A test on the mouth alone cannot tell a net wrapped right round
+  the target, its perimeter drawn over the top by the diagonals, from one that slipped off.)
 """
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from .scenario import Scenario
-from .target_model import SHAPE_BOX, SHAPE_CYLINDER, SHAPE_SPHERE, TargetGeometry
+from .target_model import TargetGeometry
+
+
+ENCLOSED_FRACTION = 0.9
+_N_DIRECTIONS = 256
+
+
+def _directions(n: int) -> np.ndarray:
+    """Nearly uniform unit vectors (Fibonacci sphere)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    r = np.sqrt(1.0 - z * z)
+    phi = np.pi * (3.0 - np.sqrt(5.0)) * k
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+_DIRS = _directions(_N_DIRECTIONS)
+
+
+def net_triangles(nodes_per_side: int) -> np.ndarray:
+    """(n, 3) node indices of two triangles per mesh quad of the net proper."""
+    n = nodes_per_side
+    i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
+    a = (i * n + j).ravel()
+    b = ((i + 1) * n + j).ravel()
+    c = ((i + 1) * n + j + 1).ravel()
+    d = (i * n + j + 1).ravel()
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+
+
+def enclosure_fraction(positions_m: np.ndarray, triangles: np.ndarray,
+                       centre_m: np.ndarray) -> float:
+    """Fraction of directions from `centre_m` whose ray meets a net triangle (Moller-Trumbore)."""
+    p0 = positions_m[triangles[:, 0]] - centre_m
+    e1 = positions_m[triangles[:, 1]] - positions_m[triangles[:, 0]]
+    e2 = positions_m[triangles[:, 2]] - positions_m[triangles[:, 0]]
+    d = _DIRS[:, None, :]                                  # (rays, 1, 3)
+    pvec = np.cross(d, e2[None])                           # (rays, tris, 3)
+    det = np.einsum("rtk,tk->rt", pvec, e1)
+    ok = np.abs(det) > 1e-12
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    tvec = -p0                                             # ray origin minus vertex 0
+    u = np.einsum("rtk,tk->rt", pvec, tvec) * inv
+    qvec = np.cross(tvec, e1)                              # (tris, 3)
+    v = np.einsum("rk,tk->rt", _DIRS, qvec) * inv
+    dist = np.einsum("tk,tk->t", qvec, e2)[None, :] * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (dist > 0)
+    return float(hit.any(axis=1).mean())
 
 
 @dataclass(frozen=True)
@@ -53,32 +101,6 @@ def far_side_heights_m(points_m: np.ndarray, target_m: np.ndarray,
     axis = np.asarray(target_m) - np.asarray(chaser_m)
     axis = axis / np.linalg.norm(axis)
     return (np.asarray(points_m) - target_m) @ axis
-
-
-def silhouette_area_m2(geometry: TargetGeometry, rotation: np.ndarray,
-                       view_axis: np.ndarray) -> float:
-    """Projected area of the target's largest part seen along `view_axis` (a lower bound of
-    the whole silhouette: overlapping parts are not added)."""
-    u = np.asarray(view_axis, dtype=float)
-    u = u / np.linalg.norm(u)
-    best = 0.0
-    for row in geometry.shapes:
-        rot = rotation @ row[4:13].reshape(3, 3)
-        kind = row[0]
-        if kind == SHAPE_SPHERE:
-            area = math.pi * row[13] ** 2
-        elif kind == SHAPE_CYLINDER:
-            cos_a = abs(float(rot[:, 2] @ u))
-            sin_a = math.sqrt(max(0.0, 1.0 - cos_a * cos_a))
-            area = 4.0 * row[13] * row[14] * sin_a + math.pi * row[13] ** 2 * cos_a
-        elif kind == SHAPE_BOX:
-            h = row[13:16]
-            area = sum(4.0 * h[(i + 1) % 3] * h[(i + 2) % 3] * abs(float(rot[:, i] @ u))
-                       for i in range(3))
-        else:
-            continue
-        best = max(best, area)
-    return best
 
 
 def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | None,
@@ -129,37 +151,34 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
                            f"A/L^2 rose to {area[k]:.3f} at t = {t[k]:.2f} s from a minimum of "
                            f"{running[hits[0]]:.3f} (threshold {rise:g})")
 
-    # containment: closed around the target from some moment to the end
+    # containment: the net surrounds the target from some moment of the closure phase on
+    cover = series["enclosure_fraction"]
+    judged = ~np.isnan(cover) & closing
     if geometry is None:
         contain = Verdict(None, None, "no target")
+    elif not judged.any():
+        contain = Verdict(None, None, "no enclosure sample in the closure phase")
     else:
-        view = np.array([series["target_x_m"][-1] - series["chaser_x_m"][-1],
-                         series["target_y_m"][-1] - series["chaser_y_m"][-1],
-                         series["target_z_m"][-1] - series["chaser_z_m"][-1]])
-        from .target_model import rpy_matrix
-        tp = scenario.target
-        rot = rpy_matrix(*(math.radians(a) for a in tp.orientation_rpy_deg)) \
-            @ geometry.inertial_rotation
-        sil = silhouette_area_m2(geometry, rot, view) / scenario.net.side_length_m ** 2
-        closed = (heights > 0.0) & (area < sil) & closing
-        if not closed.any():
+        idx = np.nonzero(judged)[0]
+        enclosed = cover[idx] >= ENCLOSED_FRACTION
+        if not enclosed.any():
             contain = Verdict(False, None,
-                              f"the mouth never closed around the target: smallest A/L^2 in the "
-                              f"closure phase {area[k0:].min():.3f}, target silhouette "
-                              f"{sil:.3f}, lowest perimeter node {h_worst:+.2f} m")
+                              f"the net never surrounded the target: at most "
+                              f"{cover[idx].max():.0%} of directions from its centre meet the "
+                              f"net (needs {ENCLOSED_FRACTION:.0%})")
         else:
-            kc = int(np.argmax(closed))
-            held = closed[kc:].all() and bool((heights[kc:] > 0).all())
-            if held:
+            first = int(np.argmax(enclosed))
+            if enclosed[first:].all():
+                kc = idx[first]
                 contain = Verdict(True, float(t[kc]),
-                                  f"closed around the target from t = {t[kc]:.2f} s to the end "
-                                  f"(t = {t[-1]:.1f} s): A/L^2 at most {area[kc:].max():.3f} < "
-                                  f"silhouette {sil:.3f}, perimeter at least "
-                                  f"{heights[kc:].min():+.2f} m beyond the centre plane")
+                                  f"enclosed from t = {t[kc]:.1f} s to the end "
+                                  f"(t = {t[-1]:.1f} s): {cover[idx[first:]].min():.0%} of "
+                                  f"directions from the target's centre meet the net at the "
+                                  f"least (needs {ENCLOSED_FRACTION:.0%})")
             else:
-                k_lost = kc + int(np.argmin(closed[kc:]))
+                k_lost = idx[first + int(np.argmin(enclosed[first:]))]
                 contain = Verdict(False, float(t[k_lost]),
-                                  f"closed at t = {t[kc]:.2f} s but open again at "
-                                  f"t = {t[k_lost]:.2f} s (A/L^2 {area[k_lost]:.3f} vs "
-                                  f"silhouette {sil:.3f}, perimeter {heights[k_lost]:+.2f} m)")
+                                  f"enclosed at t = {t[idx[first]]:.1f} s but only "
+                                  f"{cover[k_lost]:.0%} of directions meet the net at "
+                                  f"t = {t[k_lost]:.1f} s (needs {ENCLOSED_FRACTION:.0%})")
     return CaptureVerdicts(contact, closure, slip, contain)

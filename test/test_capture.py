@@ -1,0 +1,123 @@
+"""Capture runs (thesis Chapter 4): criteria on known geometry, and the scenarios end to end."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tethered_net_sim.capture import run_capture
+from tethered_net_sim.capture_criteria import (ENCLOSED_FRACTION, enclosure_fraction,
+                                               evaluate_capture, net_triangles)
+from tethered_net_sim.cli import main
+from tethered_net_sim.scenario import load_scenario
+
+N = 23
+
+
+def _flat_net(z_m: float, side_m: float = 22.0) -> np.ndarray:
+    s = np.linspace(-side_m / 2, side_m / 2, N)
+    i, j = np.meshgrid(s, s, indexing="ij")
+    return np.stack([i.ravel(), j.ravel(), np.full(N * N, z_m)], axis=1)
+
+
+def test_enclosure_fraction_of_known_shapes():
+    tris = net_triangles(N)
+    # a 22 m square 1 m above the point covers almost a half of all directions
+    # (solid angle 4 atan(121 / sqrt(243)) ... = 0.486 of the sphere)
+    half = enclosure_fraction(_flat_net(1.0), tris, np.zeros(3))
+    assert 0.44 < half < 0.5
+    assert enclosure_fraction(_flat_net(100.0), tris, np.zeros(3)) < 0.02
+    # the net folded into a closed box around the point (top and bottom halves of a cube,
+    # stitched by mapping the grid onto the cube's surface through the centre) encloses it
+    u = np.linspace(-1, 1, N)
+    a, b = np.meshgrid(u, u, indexing="ij")
+    # map the square onto a sphere (an octahedral unfolding): every direction is covered
+    x, y = a.ravel(), b.ravel()
+    z = 1.0 - np.abs(x) - np.abs(y)
+    fold = z < 0
+    xs = np.where(fold, np.sign(x) * (1 - np.abs(y)), x)
+    ys = np.where(fold, np.sign(y) * (1 - np.abs(x)), y)
+    pts = np.stack([xs, ys, z], axis=1)
+    pts /= np.linalg.norm(pts, axis=1)[:, None]
+    assert enclosure_fraction(5.0 * pts, tris, np.zeros(3)) >= 0.99
+
+
+def _series(area, heights, closing, cover):
+    n = len(area)
+    t = np.arange(n) * 1.0
+    return {"time_s": t, "mouth_area_ratio": np.asarray(area, float),
+            "perimeter_far_side_min_m": np.asarray(heights, float),
+            "closing": np.asarray(closing, float), "enclosure_fraction": np.asarray(cover, float)}
+
+
+def test_verdicts_on_scripted_series():
+    scenario = load_scenario("gain_scheduled")
+    geometry = object()   # only its presence matters to the verdicts
+    good = _series(area=[0.9, 0.8, 0.5, 0.2, 0.05, 0.04, 0.04],
+                   heights=[-1, 0.5, 1.0, 1.5, 2.0, 2.0, 2.0],
+                   closing=[0, 1, 1, 1, 1, 1, 1],
+                   cover=[0.3, 0.5, 0.7, 0.9, 0.95, 0.96, 0.95])
+    v = evaluate_capture(good, 3.0, scenario, geometry)
+    assert v.first_contact.passed and v.first_contact.time_s == 3.0
+    assert v.closure.passed and not v.slip_off.passed
+    assert v.containment.passed and v.containment.time_s == 3.0
+    slipped = _series(area=[0.9, 0.8, 0.5, 0.3, 0.4, 0.6, 0.8],
+                      heights=[-1, 0.5, 1.0, 0.5, -0.5, -2.0, -3.0],
+                      closing=[0, 1, 1, 1, 1, 1, 1],
+                      cover=[0.3, 0.5, 0.7, 0.91, 0.8, 0.5, 0.3])
+    v = evaluate_capture(slipped, 3.0, scenario, geometry)
+    assert v.closure.passed is False and v.closure.time_s == 6.0
+    assert v.slip_off.passed and v.slip_off.time_s == 4.0     # 0.4 > 0.3 + 0.05
+    assert v.containment.passed is False and v.containment.time_s == 4.0
+    never = evaluate_capture(_series([0.9] * 3, [1] * 3, [0] * 3, [0.1] * 3), None, scenario,
+                             geometry)
+    assert never.first_contact.passed is False and never.closure.passed is None
+    assert ENCLOSED_FRACTION == 0.9
+
+
+@pytest.fixture(scope="module")
+def free_run():
+    return run_capture(load_scenario("free"), duration_s=21.0, snapshot_times_s=(16.0, 21.0))
+
+
+def test_free_tether_capture_shows_the_impact(free_run):
+    """The thesis (Fig 4.3): the net reaches the target at t = 16.3 s, seen as a jump in the
+    tether tension and in the spooling rate. Here: first contact within 1 s of that; the tension
+    jumps and the free drum, which tension can only speed up, stops gaining pay-out speed."""
+    r = free_run
+    tc = r.first_contact_time_s
+    assert tc is not None and abs(tc - 16.3) < 1.0
+    s = r.series
+    t = s["time_s"]
+    before = (t > tc - 3) & (t <= tc)
+    after = (t > tc) & (t <= tc + 3)
+    tension = s["tether_max_tension_n"]
+    assert tension[after].mean() > 1.5 * tension[before].mean()
+    rate = s["tether_rate_m_s"]
+    gain_before = np.polyfit(t[before], rate[before], 1)[0]
+    late = (t > tc + 2) & (t <= tc + 5)
+    gain_after = np.polyfit(t[late], rate[late], 1)[0]
+    assert gain_before > 0.0 and gain_after < 0.3 * gain_before
+    assert r.verdicts.first_contact.passed
+    assert [snap.time_s for snap in r.snapshots] == [16.0, 21.0]
+
+
+def test_capture_cli_writes_outputs_and_json(tmp_path, capsys):
+    rc = main(["capture", "free", "--duration", "2", "--snapshots", "1,2", "--out",
+               str(tmp_path), "--json", "--quiet"])
+    assert rc == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["free"]["verdicts"]["first_contact"]["passed"] is False
+    for name in ("series.csv", "capture.json", "capture.png", "snapshots.png"):
+        assert (tmp_path / "free" / name).stat().st_size > 0
+
+
+def test_capture_cli_bad_input(tmp_path, capsys):
+    assert main(["capture", "nope", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "nope" in capsys.readouterr().err
+    assert main(["capture", "free", "--set", "contact.stiffness_n_m=-1", "--out",
+                 str(tmp_path), "--quiet"]) == 2
+    assert "contact.stiffness_n_m" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["capture", "free", "--snapshots", "a,b"])
