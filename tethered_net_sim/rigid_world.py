@@ -14,9 +14,27 @@ torque at its centre of mass.
 from __future__ import annotations
 
 import math
+import os
+import sys
 
 import numpy as np
-import pybullet as pb
+
+
+def _import_pybullet():
+    """Import pybullet with its build-time banner sent to stderr: the banner is printed from C
+    straight to file descriptor 1, where it would corrupt `--json` output."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        import pybullet
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return pybullet
+
+
+pb = _import_pybullet()
 
 from .scenario import Scenario
 from .target_model import TargetGeometry, load_target_geometry, rpy_matrix
