@@ -224,6 +224,7 @@ def test_gain_schedule_tether_length_fires_below_36_m_and_latches():
     assert law.state()["stages_fired"] == []
     # stage 1 alone (no chaser drop): its gains apply regardless of stage 0
     cmd = law.update(meas(34.2, length=35.99, torque=torque_for(12.0)))
+    assert cmd.mode == "velocity" and cmd.closing
     assert law.state()["stages_fired"] == [1]
     assert (law.state()["kp_rad_s_per_n"], law.state()["kd_rad_per_n"]) == (-0.5, 0.01)
     assert law.state()["t_ref_n"] == 20.0
