@@ -9,6 +9,7 @@ output interval, plus full snapshots of the system at chosen times (Fig 4.7).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -21,6 +22,7 @@ from .capture_criteria import (CaptureVerdicts, enclosure_fraction, evaluate_cap
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import Simulation
+from .target_model import TargetGeometry
 
 Progress = Callable[[float, float], None]
 
@@ -66,6 +68,8 @@ class CaptureResult:
     commands: list[tuple[float, WinchCommand, bool]] = field(default_factory=list)
     first_contact_time_s: float | None = None
     wall_time_s: float = 0.0
+    target_geometry: TargetGeometry | None = None   # for the snapshot pictures
+    thread_nodes: np.ndarray | None = None
 
     def figures(self) -> dict[str, float | None]:
         """Key figures a controls engineer compares with the thesis."""
@@ -165,15 +169,13 @@ def run_capture(scenario: Scenario, *, duration_s: float | None = None,
                 snapshot_times_s: tuple[float, ...] = (), progress: Progress | None = None
                 ) -> CaptureResult:
     """Run a capture scenario headless with its control law; deterministic."""
-    import time as _time
-
     if scenario.target is None:
         raise ScenarioError("a capture scenario needs a target section", "target")
     if scenario.control is None:
         raise ScenarioError("a capture scenario needs a control section (law: free for none)",
                             "control")
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
-    wall0 = _time.perf_counter()
+    wall0 = time.perf_counter()
     with Simulation(scenario, duration) as sim:
         law = make_law(scenario.control, sim.winch_radius_m)
         keeper = make_station_keeping(scenario.control)
@@ -235,4 +237,6 @@ def run_capture(scenario: Scenario, *, duration_s: float | None = None,
     return CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
                          snapshots=snapshots, commands=commands,
                          first_contact_time_s=first_contact,
-                         wall_time_s=_time.perf_counter() - wall0)
+                         wall_time_s=time.perf_counter() - wall0,
+                         target_geometry=sim.target_geometry,
+                         thread_nodes=sim.net.thread_nodes)

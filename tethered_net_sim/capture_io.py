@@ -32,15 +32,10 @@ def write_capture_outputs(result: CaptureResult, run_dir: Path, plots: bool = Tr
     written.append(path)
     if plots:
         from .capture_plots import plot_capture, plot_snapshots
-        from .net_model import build_net
 
         written.append(plot_capture(result, run_dir / "capture.png"))
-        threads = build_net(result.scenario).thread_nodes
-        geometry = None
-        if result.scenario.target is not None:
-            from .target_model import load_target_geometry
-            geometry = load_target_geometry(result.scenario.target.urdf_path())
-        snap = plot_snapshots(result, geometry, threads, run_dir / "snapshots.png")
+        snap = plot_snapshots(result, result.target_geometry, result.thread_nodes,
+                              run_dir / "snapshots.png")
         if snap is not None:
             written.append(snap)
     return written

@@ -76,12 +76,18 @@ class _Progress:
                 print(f"{self.label}: {t_s:.2f} / {total_s:.2f} s", file=sys.stderr, flush=True)
 
 
-def cmd_deploy(args: argparse.Namespace) -> int:
-    from .deployment import run_deployment, write_series_csv
-
+def _overrides(args: argparse.Namespace) -> dict:
+    """--set KEY=VALUE pairs, plus --duration as simulation.duration_s."""
     overrides = dict(parse_override(text) for text in args.set)
     if args.duration is not None:
         overrides["simulation.duration_s"] = args.duration
+    return overrides
+
+
+def cmd_deploy(args: argparse.Namespace) -> int:
+    from .deployment import run_deployment, write_series_csv
+
+    overrides = _overrides(args)
     names = list(THESIS_CONFIGURATIONS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
     out_dir = Path(args.out)
@@ -146,9 +152,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     from .capture import run_capture
     from .capture_io import write_capture_outputs
 
-    overrides = dict(parse_override(text) for text in args.set)
-    if args.duration is not None:
-        overrides["simulation.duration_s"] = args.duration
+    overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
     out_dir = Path(args.out)
