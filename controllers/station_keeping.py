@@ -26,6 +26,10 @@ class StationKeeping:
     def period_s(self) -> float:
         return self._config.period_s
 
+    @property
+    def config(self) -> StationKeepingConfig:
+        return self._config
+
     def set_config(self, config: StationKeepingConfig) -> None:
         if type(config) is not StationKeepingConfig:
             raise TypeError(f"StationKeeping needs a StationKeepingConfig, "

@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from controllers import Measurement, WinchCommand, make_law, make_station_keeping
+from controllers import FreeWinch, Measurement, WinchCommand, make_law, make_station_keeping
 
 from .capture_criteria import (CaptureVerdicts, enclosure_fraction, evaluate_capture,
                                far_side_heights_m, net_triangles)
@@ -32,7 +32,7 @@ def measure(sim: Simulation) -> Measurement:
     reading = sim.winch_reading()
     rigid = sim.rigid
     return Measurement(
-        time_s=sim.time_s,
+        time_s=sim.time_ns / 1e9,   # as a ROS stamp gives it back, so both paths see one value
         tether_length_m=tuple(float(v) for v in sim.tether_lengths_m()),
         tether_rate_m_s=tuple(float(v) for v in sim.tether_rates_m_s()),
         winch_angle_rad=reading.angle_rad,
@@ -70,6 +70,7 @@ class CaptureResult:
     wall_time_s: float = 0.0
     target_geometry: TargetGeometry | None = None   # for the snapshot pictures
     thread_nodes: np.ndarray | None = None
+    final_state_digest: str = ""                    # Simulation.state_digest() at the end
 
     def figures(self) -> dict[str, float | None]:
         """Key figures a controls engineer compares with the thesis."""
@@ -99,6 +100,8 @@ class _Sampler:
         self.sim = sim
         self.perimeter = sim.net.perimeter_nodes
         self.triangles = net_triangles(sim.net.nodes_per_side)
+        m = sim.net.masses_kg[: sim.net.n_net_nodes]
+        self.net_weights = m / m.sum()          # centre of mass of the net proper
         # the enclosure test costs ~10 ms: once a second of simulated time
         self.enclosure_every = max(1, round(1.0 / sim.scenario.simulation.output_interval_s))
         self.n_samples = 0
@@ -118,6 +121,7 @@ class _Sampler:
         tgt = rigid.target_position_m
         tvel = rigid.target_velocity_m_s
         x = sim.x[: sim.net.n_particles]
+        centre = self.net_weights @ x[: len(self.net_weights)]
         heights = far_side_heights_m(x[self.perimeter], tgt, pos)
         self.add("time_s", sim.time_s)
         self.add("winch_rate_rad_s", reading.rate_rad_s)
@@ -147,6 +151,8 @@ class _Sampler:
         self.add("contacts", sim.ct_out[6])
         self.add("contact_normal_force_n", sim.ct_out[7])
         for k, axis in enumerate("xyz"):
+            self.add(f"net_center_{axis}_m", centre[k])
+        for k, axis in enumerate("xyz"):
             self.add(f"target_{axis}_m", tgt[k])
             self.add(f"target_v{axis}_m_s", tvel[k])
 
@@ -165,78 +171,174 @@ def snapshot(sim: Simulation) -> Snapshot:
         chaser_position_m=rigid.position_m)
 
 
-def run_capture(scenario: Scenario, *, duration_s: float | None = None,
-                snapshot_times_s: tuple[float, ...] = (), progress: Progress | None = None
-                ) -> CaptureResult:
-    """Run a capture scenario headless with its control law; deterministic."""
-    if scenario.target is None:
-        raise ScenarioError("a capture scenario needs a target section", "target")
-    if scenario.control is None:
-        raise ScenarioError("a capture scenario needs a control section (law: free for none)",
-                            "control")
-    duration = scenario.simulation.duration_s if duration_s is None else duration_s
-    wall0 = time.perf_counter()
-    with Simulation(scenario, duration) as sim:
-        law = make_law(scenario.control, sim.winch_radius_m)
-        keeper = make_station_keeping(scenario.control)
+class CaptureRun:
+    """One capture run, stepped by whoever owns the control loop.
+
+    The headless runner and the ROS physics node both drive this, so the schedule
+    (which steps are control ticks), the sampling, the event log and the verdicts are
+    one piece of code: the graph can only differ from headless in what its messages
+    carry. At each step: if a tick is due, read `measure()` and hand back what the
+    laws answered (`apply_command`, `set_hold`), then `advance()`.
+    """
+
+    def __init__(self, scenario: Scenario, *, duration_s: float | None = None,
+                 snapshot_times_s: tuple[float, ...] = ()):
+        if scenario.target is None:
+            raise ScenarioError("a capture scenario needs a target section", "target")
+        if scenario.control is None:
+            raise ScenarioError("a capture scenario needs a control section (law: free for "
+                                "none)", "control")
+        self.scenario = scenario
+        self.duration_s = scenario.simulation.duration_s if duration_s is None else duration_s
+        self._wall0 = time.perf_counter()
+        self.sim = sim = Simulation(scenario, self.duration_s)
         dt = sim.dt_s
-        law_every = max(1, int(round(law.period_s / dt)))
-        keep_every = max(1, int(round(keeper.period_s / dt))) if keeper is not None else 0
-        out_every = scenario.simulation.output_every_steps
-        n_steps = int(round(duration / dt))
-        snap_steps = sorted({min(n_steps, int(round(t / dt))) for t in snapshot_times_s})
-        sampler = _Sampler(sim)
-        events: list[tuple[float, str]] = []
-        commands: list[tuple[float, WinchCommand, bool]] = []
-        snapshots: list[Snapshot] = []
-        command = WinchCommand(mode=scenario.winch.mode,
-                               rate_rad_s=scenario.winch.commanded_rate_rad_s
-                               if scenario.winch.mode == "velocity" else 0.0,
-                               phase="initial", closing=False)
-        hold = False
-        last_phase = None
-        last_stage = None
-        progress_every = max(1, n_steps // 100)
-        for k in range(n_steps + 1):
-            if k % law_every == 0 or (keep_every and k % keep_every == 0):
-                m = measure(sim)
-                if k % law_every == 0:
-                    command = law.update(m)
-                    apply_command(sim, command)
-                    if command.phase != last_phase:
-                        events.append((sim.time_s, f"phase:{command.phase}"))
-                        last_phase = command.phase
-                    stage = law.state().get("stage")
-                    if stage != last_stage and stage is not None:
-                        events.append((sim.time_s, f"gain_stage:{stage}"))
-                    last_stage = stage
-                if keep_every and k % keep_every == 0:
-                    want = keeper.update(m)
-                    if want != hold:
-                        sim.set_station_keeping(want)
-                        events.append((sim.time_s, "station_keeping:on" if want
-                                       else "station_keeping:off"))
-                        hold = want
-                commands.append((sim.time_s, command, hold))
-            if k % out_every == 0:
-                sampler.sample(command, hold)
-            if snap_steps and k == snap_steps[0]:
-                snapshots.append(snapshot(sim))
-                snap_steps.pop(0)
-            if k == n_steps:
-                break
-            sim.step()
-            if progress is not None and (k + 1) % progress_every == 0:
-                progress(sim.time_s, duration)
-        series = sampler.arrays()
+        control = scenario.control
+        law_period_s = (control.law_config.period_s if control.law_config is not None
+                        else FreeWinch().period_s)
+        self.law_every = max(1, int(round(law_period_s / dt)))
+        keeper = control.station_keeping
+        self.keep_every = max(1, int(round(keeper.period_s / dt))) if keeper is not None else 0
+        self.out_every = scenario.simulation.output_every_steps
+        self.n_steps = int(round(self.duration_s / dt))
+        self._snap_steps = sorted({min(self.n_steps, int(round(t / dt)))
+                                   for t in snapshot_times_s})
+        self._sampler = _Sampler(sim)
+        self.events: list[tuple[float, str]] = []
+        self.commands: list[tuple[float, WinchCommand, bool]] = []
+        self.snapshots: list[Snapshot] = []
+        self.command = WinchCommand(mode=scenario.winch.mode,
+                                    rate_rad_s=scenario.winch.commanded_rate_rad_s
+                                    if scenario.winch.mode == "velocity" else 0.0,
+                                    phase="initial", closing=False)
+        self.hold = False
+        self._last_phase: str | None = None
+        self._last_stage = None
+
+    # -- schedule
+    @property
+    def step_index(self) -> int:
+        return self.sim.step_count
+
+    @property
+    def law_due(self) -> bool:
+        return self.sim.step_count % self.law_every == 0
+
+    @property
+    def keeper_due(self) -> bool:
+        return bool(self.keep_every) and self.sim.step_count % self.keep_every == 0
+
+    @property
+    def output_due(self) -> bool:
+        return self.sim.step_count % self.out_every == 0
+
+    @property
+    def finished(self) -> bool:
+        return self.sim.step_count >= self.n_steps
+
+    # -- what the laws see and answer
+    def measure(self) -> Measurement:
+        return measure(self.sim)
+
+    def apply_command(self, command: WinchCommand, stage=None) -> None:
+        """The law's answer for this step; ``stage`` is its gain stage, if it has one."""
+        self.command = command
+        apply_command(self.sim, command)
+        t = self.sim.time_s
+        if command.phase != self._last_phase:
+            self.events.append((t, f"phase:{command.phase}"))
+            self._last_phase = command.phase
+        if stage != self._last_stage and stage is not None:
+            self.events.append((t, f"gain_stage:{stage}"))
+        self._last_stage = stage
+
+    def set_hold(self, want: bool) -> None:
+        """Station keeping on or off from this step."""
+        if want != self.hold:
+            self.sim.set_station_keeping(want)
+            self.events.append((self.sim.time_s, "station_keeping:on" if want
+                                else "station_keeping:off"))
+            self.hold = want
+
+    def record_tick(self) -> None:
+        """Log the commands in force after this step's control tick."""
+        self.commands.append((self.sim.time_s, self.command, self.hold))
+
+    def record_outputs(self) -> bool:
+        """Sample this step's outputs (and snapshot) if due; True if a sample was taken."""
+        sim = self.sim
+        k = sim.step_count
+        sampled = k % self.out_every == 0
+        if sampled:
+            self._sampler.sample(self.command, self.hold)
+        if self._snap_steps and k == self._snap_steps[0]:
+            self.snapshots.append(snapshot(sim))
+            self._snap_steps.pop(0)
+        return sampled
+
+    def last_sample(self) -> dict[str, float]:
+        return {k: v[-1] for k, v in self._sampler.columns.items()}
+
+    def step_physics(self) -> bool:
+        """One physics step; False (and no step) once the run is over."""
+        if self.sim.step_count >= self.n_steps:
+            return False
+        self.sim.step()
+        return True
+
+    def advance(self) -> bool:
+        """Sample this step's outputs, then step the physics; False once the run is over."""
+        self.record_outputs()
+        return self.step_physics()
+
+    def result(self) -> CaptureResult:
+        """The verdicts and series; call once, after the last `advance()`."""
+        sim = self.sim
+        series = self._sampler.arrays()
+        events = list(self.events)
         first_contact = sim.first_contact_time_s
         if first_contact is not None:
             events.append((first_contact, "first_contact"))
         events.sort(key=lambda e: e[0])
-        verdicts = evaluate_capture(series, first_contact, scenario, sim.target_geometry)
-    return CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
-                         snapshots=snapshots, commands=commands,
-                         first_contact_time_s=first_contact,
-                         wall_time_s=time.perf_counter() - wall0,
-                         target_geometry=sim.target_geometry,
-                         thread_nodes=sim.net.thread_nodes)
+        verdicts = evaluate_capture(series, first_contact, self.scenario, sim.target_geometry)
+        return CaptureResult(scenario=self.scenario, series=series, events=events,
+                             verdicts=verdicts, snapshots=self.snapshots,
+                             commands=self.commands, first_contact_time_s=first_contact,
+                             wall_time_s=time.perf_counter() - self._wall0,
+                             target_geometry=sim.target_geometry,
+                             thread_nodes=sim.net.thread_nodes,
+                             final_state_digest=sim.state_digest())
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def __enter__(self) -> "CaptureRun":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def run_capture(scenario: Scenario, *, duration_s: float | None = None,
+                snapshot_times_s: tuple[float, ...] = (), progress: Progress | None = None
+                ) -> CaptureResult:
+    """Run a capture scenario headless with its control law; deterministic."""
+    with CaptureRun(scenario, duration_s=duration_s, snapshot_times_s=snapshot_times_s) as run:
+        law = make_law(scenario.control, run.sim.winch_radius_m)
+        keeper = make_station_keeping(scenario.control)
+        progress_every = max(1, run.n_steps // 100)
+        while True:
+            law_due, keeper_due = run.law_due, run.keeper_due
+            if law_due or keeper_due:
+                m = run.measure()
+                if law_due:
+                    command = law.update(m)
+                    run.apply_command(command, law.state().get("stage"))
+                if keeper_due:
+                    run.set_hold(keeper.update(m))
+                run.record_tick()
+            if not run.advance():
+                break
+            if progress is not None and run.step_index % progress_every == 0:
+                progress(run.sim.time_s, run.duration_s)
+        return run.result()

@@ -547,6 +547,23 @@ class Scenario(_Validated):
             if not isinstance(self.control, ControlConfig):
                 raise ScenarioError(f"expected ControlConfig or None, got {_describe(self.control)}",
                                     _CONTROL)
+            self._check_control_periods()
+
+    def _check_control_periods(self) -> None:
+        """A law runs on physics steps: its period must be a whole number of time steps, so
+        the headless runner and the ROS graph (which keys ticks off the stamp) agree."""
+        dt = self.simulation.time_step_s
+        periods = {}
+        if self.control.law_config is not None:
+            periods[f"{_CONTROL}.{self.control.law}.period_s"] = self.control.law_config.period_s
+        if self.control.station_keeping is not None:
+            periods[f"{_CONTROL}.station_keeping.period_s"] = self.control.station_keeping.period_s
+        for path, period in periods.items():
+            steps = round(period / dt)
+            if steps < 1 or abs(steps * dt - period) > 1e-9 * max(period, 1.0):
+                raise ScenarioError(
+                    f"must be a whole number of time steps (simulation.time_step_s = "
+                    f"{_fmt(dt)}), got {_fmt(period)}", path)
 
     @property
     def winch_effective_radius_m(self) -> float:

@@ -7,6 +7,7 @@ conserves linear momentum exactly (to round-off): see test_physics.py.
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -193,6 +194,24 @@ class Simulation:
     @property
     def time_s(self) -> float:
         return self.step_count * self.dt_s
+
+    @property
+    def time_ns(self) -> int:
+        """Sim time as an integer count of nanoseconds: what ROS stamps carry, exactly."""
+        return self.step_count * round(self.dt_s * 1e9)
+
+    def state_digest(self) -> str:
+        """SHA-256 of the full dynamic state (net, tethers, winch, chaser, target), to tell
+        bit-identical runs from merely close ones."""
+        h = hashlib.sha256()
+        rigid = self.rigid
+        for part in (self.x, self.v, self.winch, self.sp_rest, self.anchor_base,
+                     rigid.position_m, rigid.velocity_m_s, rigid.orientation_xyzw,
+                     rigid.angular_velocity_rad_s, self.tgt):
+            h.update(np.ascontiguousarray(part, dtype=np.float64).tobytes())
+        h.update(self.ch_pt.tobytes())
+        h.update(self.ch_n.tobytes())
+        return h.hexdigest()
 
     def fix_particle(self, index: int) -> None:
         """Hold a net node or corner mass where it is (infinite mass), e.g. for bench tests."""

@@ -1,0 +1,27 @@
+"""Gain-scheduled PD tension law (Section 4.3.2) as a node.
+
+The parameters are the base gains, in force until the first scheduled stage fires; the
+stages themselves come from the scenario (their gains replace these once they fire).
+"""
+
+from __future__ import annotations
+
+from .law_node import WinchLawNode, run_node
+from .pd_tension_node import PD_TUNABLES
+
+
+class GainScheduledNode(WinchLawNode):
+    LAW = "gain_scheduled"
+    TUNABLES = PD_TUNABLES
+    DEFAULT_SCENARIO = "gain_scheduled"
+
+    def __init__(self):
+        super().__init__("gain_scheduled_controller")
+
+
+def main(args=None) -> int:
+    return run_node(GainScheduledNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,296 @@
+"""The graph's wire format: topic names, QoS, and messages <-> `Measurement` / `WinchCommand`.
+
+The physics node and every controller node import this one module, so the two ends of a
+topic cannot disagree on names, units, frames or encodings. Only standard message types are
+used (README, "ROS 2 graph"). Floats travel as float64, so a value read back is the value
+sent; stamps are integer nanoseconds of sim time, which is how the lockstep pairs an answer
+with the measurements it answers.
+
+Winch command encoding on ``/winch/joint_command`` (sensor_msgs/JointState, joint "winch"):
+``velocity: [omega]`` drives the drum at omega rad/s (> 0 reels in); ``effort: [0.0]`` is
+a free drum (no drive torque; other torques are refused: the winch has no torque mode);
+no position, velocity or effort at all is the brake (locked).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from .interface import Measurement, WinchCommand
+
+WINCH_JOINT = "winch"
+FRAME_WORLD = "world"
+FRAME_CHASER = "chaser"
+FRAME_TARGET = "target"
+
+TOPIC_CLOCK = "/clock"
+TOPIC_WINCH_STATE = "/winch/joint_states"
+TOPIC_TETHER_STATE = "/tether/joint_states"
+TOPIC_CHASER_ODOM = "/chaser/odom"
+TOPIC_CHASER_POSE = "/chaser/pose"
+TOPIC_CHASER_ACCEL = "/chaser/accel"
+TOPIC_WINCH_COMMAND = "/winch/joint_command"
+TOPIC_LAW_STATUS = "/winch/controller_status"
+TOPIC_KEEPER_STATUS = "/chaser/station_keeping/status"
+SERVICE_STATION_KEEPING = "/chaser/station_keeping"
+TOPIC_TRUTH_METRICS = "/truth/capture/metrics"
+TOPIC_TRUTH_VERDICTS = "/truth/capture/verdicts"
+TOPIC_TRUTH_TARGET_ODOM = "/truth/target/odom"
+TOPIC_MARKERS = "/net/markers"
+TOPIC_TF = "/tf"
+
+# every measurement a law needs, in the order the physics node publishes them
+MEASUREMENT_TOPICS = (TOPIC_WINCH_STATE, TOPIC_TETHER_STATE, TOPIC_CHASER_ODOM,
+                      TOPIC_CHASER_ACCEL)
+
+# Lockstep needs every sample delivered: reliable, and deep enough that a controller busy
+# with one bundle loses none of the next.
+QOS_RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+# clock and markers: only the newest matters
+QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+# end-of-run verdicts: latched for whoever joins later (a recorder, `ros2 topic echo`)
+QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class CommandError(ValueError):
+    """A winch command message that cannot be obeyed; the text says why."""
+
+
+# ----------------------------------------------------------------------------- time
+def ns_to_stamp(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def period_ns(period_s: float) -> int:
+    return int(round(period_s * 1e9))
+
+
+# ----------------------------------------------------------------------------- rotation
+def rotate(q_xyzw: tuple[float, float, float, float], v: tuple[float, float, float],
+           inverse: bool = False) -> tuple[float, float, float]:
+    """v rotated by the unit quaternion q (by its inverse if asked): body <-> world."""
+    x, y, z, w = q_xyzw
+    if inverse:
+        x, y, z = -x, -y, -z
+    # v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+    tx = 2.0 * (y * v[2] - z * v[1])
+    ty = 2.0 * (z * v[0] - x * v[2])
+    tz = 2.0 * (x * v[1] - y * v[0])
+    return (v[0] + w * tx + (y * tz - z * ty),
+            v[1] + w * ty + (z * tx - x * tz),
+            v[2] + w * tz + (x * ty - y * tx))
+
+
+# ----------------------------------------------------------------------------- measurements
+def tether_names(n: int) -> list[str]:
+    return [f"tether_{i + 1}" for i in range(n)]
+
+
+def measurement_messages(m: Measurement, stamp_ns: int,
+                         orientation_xyzw: tuple[float, float, float, float],
+                         angular_velocity_rad_s: tuple[float, float, float]
+                         ) -> tuple[JointState, JointState, Odometry, AccelStamped]:
+    """The four sensor messages of one measurement, in `MEASUREMENT_TOPICS` order.
+
+    Odometry follows REP 105: pose in ``world``, twist in the body frame ``chaser``; the
+    acceleration is body-frame too, as an IMU would give it.
+    """
+    stamp = ns_to_stamp(stamp_ns)
+    winch = JointState()
+    winch.header.stamp = stamp
+    winch.header.frame_id = FRAME_CHASER
+    winch.name = [WINCH_JOINT]
+    winch.position = [m.winch_angle_rad]
+    winch.velocity = [m.winch_rate_rad_s]
+    winch.effort = [m.winch_torque_n_m]
+
+    tether = JointState()
+    tether.header.stamp = stamp
+    tether.header.frame_id = FRAME_CHASER
+    tether.name = tether_names(len(m.tether_length_m))
+    tether.position = list(m.tether_length_m)
+    tether.velocity = list(m.tether_rate_m_s)
+
+    odom = Odometry()
+    odom.header.stamp = stamp
+    odom.header.frame_id = FRAME_WORLD
+    odom.child_frame_id = FRAME_CHASER
+    p = odom.pose.pose.position
+    p.x, p.y, p.z = m.chaser_position_m
+    o = odom.pose.pose.orientation
+    o.x, o.y, o.z, o.w = orientation_xyzw
+    lin = odom.twist.twist.linear
+    lin.x, lin.y, lin.z = rotate(orientation_xyzw, m.chaser_velocity_m_s, inverse=True)
+    ang = odom.twist.twist.angular
+    ang.x, ang.y, ang.z = rotate(orientation_xyzw, angular_velocity_rad_s, inverse=True)
+
+    accel = AccelStamped()
+    accel.header.stamp = stamp
+    accel.header.frame_id = FRAME_CHASER
+    a = accel.accel.linear
+    a.x, a.y, a.z = rotate(orientation_xyzw, m.chaser_acceleration_m_s2, inverse=True)
+    return winch, tether, odom, accel
+
+
+def measurement_from_messages(winch: JointState, tether: JointState, odom: Odometry,
+                              accel: AccelStamped) -> Measurement:
+    """The inverse of `measurement_messages` (body-frame vectors rotated back to world:
+    exact up to rounding, which none of the thesis' laws reads)."""
+    if list(winch.name) != [WINCH_JOINT] or not (len(winch.position) == len(winch.velocity)
+                                                  == len(winch.effort) == 1):
+        raise ValueError(f"{TOPIC_WINCH_STATE}: expected joint {WINCH_JOINT!r} with position, "
+                         f"velocity and effort, got names {list(winch.name)}")
+    if not (len(tether.name) == len(tether.position) == len(tether.velocity) >= 1):
+        raise ValueError(f"{TOPIC_TETHER_STATE}: expected a position and a velocity per tether")
+    o = odom.pose.pose.orientation
+    q = (o.x, o.y, o.z, o.w)
+    p = odom.pose.pose.position
+    v = odom.twist.twist.linear
+    a = accel.accel.linear
+    return Measurement(
+        time_s=stamp_to_ns(winch.header.stamp) / 1e9,
+        tether_length_m=tuple(float(x) for x in tether.position),
+        tether_rate_m_s=tuple(float(x) for x in tether.velocity),
+        winch_angle_rad=float(winch.position[0]),
+        winch_rate_rad_s=float(winch.velocity[0]),
+        winch_torque_n_m=float(winch.effort[0]),
+        chaser_position_m=(p.x, p.y, p.z),
+        chaser_velocity_m_s=rotate(q, (v.x, v.y, v.z)),
+        chaser_acceleration_m_s2=rotate(q, (a.x, a.y, a.z)))
+
+
+class MeasurementAssembler:
+    """Pairs the four sensor topics by stamp; yields a `Measurement` once all four of one
+    stamp are in. Older incomplete bundles are dropped (a newer one supersedes them)."""
+
+    def __init__(self):
+        self._parts: dict[int, dict[str, object]] = {}
+
+    def add(self, topic: str, msg) -> tuple[int, Measurement] | None:
+        ns = stamp_to_ns(msg.header.stamp)
+        parts = self._parts.setdefault(ns, {})
+        parts[topic] = msg
+        if len(parts) < len(MEASUREMENT_TOPICS):
+            return None
+        del self._parts[ns]
+        for old in [k for k in self._parts if k < ns]:
+            del self._parts[old]
+        return ns, measurement_from_messages(*(parts[t] for t in MEASUREMENT_TOPICS))
+
+
+# ----------------------------------------------------------------------------- commands
+def command_message(command: WinchCommand, stamp_ns: int) -> JointState:
+    msg = JointState()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = FRAME_CHASER
+    msg.name = [WINCH_JOINT]
+    if command.mode == "velocity":
+        msg.velocity = [command.rate_rad_s]
+    elif command.mode == "free":
+        msg.effort = [0.0]
+    return msg
+
+
+@dataclass(frozen=True)
+class ParsedCommand:
+    mode: str
+    rate_rad_s: float
+
+
+def parse_command(msg: JointState) -> ParsedCommand:
+    """Mode and rate of a winch command message; `CommandError` names what is wrong."""
+    if list(msg.name) != [WINCH_JOINT]:
+        raise CommandError(f"name must be [{WINCH_JOINT!r}], got {list(msg.name)}")
+    given = {k: list(getattr(msg, k)) for k in ("position", "velocity", "effort")
+             if len(getattr(msg, k))}
+    for key, values in given.items():
+        if len(values) != 1:
+            raise CommandError(f"{key} must have 1 entry (one joint), got {len(values)}")
+        if not math.isfinite(values[0]):
+            raise CommandError(f"{key}[0] must be finite, got {values[0]}")
+    if "position" in given:
+        raise CommandError("position commands are not supported (velocity: [omega] drives, "
+                           "effort: [0.0] frees, nothing brakes)")
+    if len(given) > 1:
+        raise CommandError(f"give velocity or effort, not both ({', '.join(given)})")
+    if "velocity" in given:
+        return ParsedCommand("velocity", float(given["velocity"][0]))
+    if "effort" in given:
+        if given["effort"][0] != 0.0:
+            raise CommandError(f"the winch has no torque mode: effort must be 0.0 (free drum), "
+                               f"got {given['effort'][0]}")
+        return ParsedCommand("free", 0.0)
+    return ParsedCommand("locked", 0.0)
+
+
+# ----------------------------------------------------------------------------- status
+def _text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value)          # round-trips exactly
+    if isinstance(value, (list, tuple)):
+        return ",".join(_text(v) for v in value)
+    return str(value)
+
+
+def status_message(stamp_ns: int, node_name: str, hardware_id: str, message: str,
+                   values: dict, level: bytes = DiagnosticStatus.OK) -> DiagnosticArray:
+    arr = DiagnosticArray()
+    arr.header.stamp = ns_to_stamp(stamp_ns)
+    status = DiagnosticStatus(level=level, name=node_name, message=message,
+                              hardware_id=hardware_id)
+    status.values = [KeyValue(key=str(k), value=_text(v)) for k, v in values.items()]
+    arr.status = [status]
+    return arr
+
+
+def status_values(msg: DiagnosticArray) -> dict[str, str]:
+    if not msg.status:
+        return {}
+    return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+def law_status_values(command: WinchCommand, law_state: dict) -> dict:
+    """What a winch-law node reports with every command: the phase and closing flag the
+    capture criteria key off, the gain stage, and the law's own state."""
+    out = {"phase": command.phase, "closing": command.closing, "mode": command.mode,
+           "rate_rad_s": command.rate_rad_s, "stage": law_state.get("stage")}
+    for key, value in law_state.items():
+        out.setdefault(key, value)
+    return out
+
+
+@dataclass(frozen=True)
+class LawStatus:
+    phase: str
+    closing: bool
+    stage: str | None
+
+
+def parse_law_status(msg: DiagnosticArray) -> LawStatus:
+    values = status_values(msg)
+    if "phase" not in values or values.get("closing") not in ("true", "false"):
+        raise ValueError(f"{TOPIC_LAW_STATUS}: needs 'phase' and 'closing' (true/false)")
+    stage = values.get("stage") or None
+    return LawStatus(values["phase"], values["closing"] == "true", stage)

@@ -1,0 +1,496 @@
+"""The physics node: a capture scenario (`CaptureRun`) in sim time, over ROS 2 topics.
+
+It publishes what the chaser's sensors give (winch and tether joint states, chaser odometry,
+pose and acceleration), ground truth under ``/truth``, ``/clock`` and scene markers, and
+takes the winch command and the station-keeping switch from the controller nodes.
+
+Lockstep (the default): at each control tick the node publishes the measurements and waits
+until every controller due at that tick has answered with messages stamped with that tick,
+so a run is the headless run, command for command. Free-running (``lockstep: false``) steps
+on, paced at ``real_time_factor`` (0: as fast as it can), and applies the newest command
+when it arrives. A controller that does not answer within ``controller_timeout_s`` (wall
+time) gets a warning; the winch is then braked (locked) and station keeping left as it is,
+until that controller answers again.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, PoseStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+from visualization_msgs.msg import MarkerArray
+
+from controllers import SpoolLimits, WinchCommand
+from controllers.ros_interface import (
+    FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, MEASUREMENT_TOPICS, QOS_LATCHED, QOS_LATEST,
+    QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
+    TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS, TOPIC_MARKERS,
+    TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
+    TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
+    measurement_messages, ns_to_stamp, parse_command, parse_law_status, rotate, stamp_to_ns,
+    status_message, status_values)
+
+from .capture import CaptureResult, CaptureRun
+from .scenario import ScenarioError, load_scenario
+from .target_model import TargetModelError
+
+try:  # not among the PyPI wheels; present on a ROS 2 install
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+except ImportError:  # pragma: no cover - depends on the install
+    TFMessage = None
+
+RESEND_S = 0.5          # re-publish a tick's measurements this often while waiting (wall)
+NODE_NAME = "tethered_net_physics"
+_LIVE = ("lockstep", "real_time_factor", "controller_timeout_s")
+
+
+def _range(low: float, high: float) -> list[FloatingPointRange]:
+    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+
+
+class _Role:
+    """One controller the lockstep waits for: the winch law or station keeping."""
+
+    def __init__(self, name: str, every: int):
+        self.name = name
+        self.every = every
+        self.lost = False
+        self.last_answer_wall = time.monotonic()
+
+
+class PhysicsNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        p = self._declare
+        scenario_name = p("scenario", "gain_scheduled_station_keeping",
+                          "capture scenario: packaged name or YAML path", read_only=True)
+        duration = p("duration_s", 0.0, "[s] sim time to run; 0: the scenario's duration",
+                     _range(0.0, 1.0e6), read_only=True)
+        self.lockstep = p("lockstep", True, "wait at each control tick for the controllers' "
+                          "answer (deterministic); false: free-running")
+        self.real_time_factor = p("real_time_factor", 0.0, "[-] pace sim time at this "
+                                  "multiple of wall time; 0: as fast as possible",
+                                  _range(0.0, 1000.0))
+        self.controller_timeout_s = p("controller_timeout_s", 5.0, "[s] wall time a "
+                                      "controller may take to answer before the winch is "
+                                      "braked", _range(0.01, 3600.0))
+        self.startup_timeout_s = p("startup_timeout_s", 30.0, "[s] wall time to wait for "
+                                   "the controllers to appear before starting anyway",
+                                   _range(0.0, 3600.0), read_only=True)
+        sensor_period = p("sensor_period_s", 0.0, "[s] sim-time period of the sensor and "
+                          "truth topics; 0: the scenario's output interval",
+                          _range(0.0, 10.0), read_only=True)
+        clock_period = p("clock_period_s", 0.01, "[s] sim-time period of /clock (also sent "
+                         "with every sensor sample)", _range(0.0, 10.0), read_only=True)
+        marker_period = p("marker_period_s", 1.0, "[s] sim-time period of /net/markers; 0: "
+                          "none", _range(0.0, 100.0), read_only=True)
+        self.output_dir = p("output_dir", "", "directory for series.csv, capture.json and "
+                            "commands.csv at the end; empty: none", read_only=True)
+        self.plots = p("plots", False, "also write the capture PNGs to output_dir",
+                       read_only=True)
+        try:
+            scenario = load_scenario(scenario_name)
+            self.run = CaptureRun(scenario, duration_s=duration or None)
+        except (ScenarioError, TargetModelError, OSError) as err:
+            raise RuntimeError(f"scenario {scenario_name!r}: {err}") from None
+        self.scenario = scenario
+        sim = self.run.sim
+        dt_ns = round(sim.dt_s * 1e9)
+        self._every = {
+            "sensor": max(1, round((sensor_period or scenario.simulation.output_interval_s)
+                                   / sim.dt_s)),
+            "clock": max(1, round(clock_period / sim.dt_s)) if clock_period else 0,
+            "marker": max(1, round(marker_period / sim.dt_s)) if marker_period else 0,
+        }
+        self._dt_ns = dt_ns
+        law_cfg = scenario.control.law_config
+        self._limits = law_cfg.limits if law_cfg is not None else SpoolLimits()
+        self._max_rate = scenario.winch.max_rate_rad_s
+        self._roles = {"law": _Role("winch law", self.run.law_every)}
+        if self.run.keep_every:
+            self._roles["keeper"] = _Role("station keeping", self.run.keep_every)
+
+        self._pubs = {
+            TOPIC_CLOCK: self.create_publisher(Clock, TOPIC_CLOCK, QOS_LATEST),
+            TOPIC_WINCH_STATE: self.create_publisher(JointState, TOPIC_WINCH_STATE,
+                                                     QOS_RELIABLE),
+            TOPIC_TETHER_STATE: self.create_publisher(JointState, TOPIC_TETHER_STATE,
+                                                      QOS_RELIABLE),
+            TOPIC_CHASER_ODOM: self.create_publisher(Odometry, TOPIC_CHASER_ODOM,
+                                                     QOS_RELIABLE),
+            TOPIC_CHASER_ACCEL: self.create_publisher(AccelStamped, TOPIC_CHASER_ACCEL,
+                                                      QOS_RELIABLE),
+            TOPIC_CHASER_POSE: self.create_publisher(PoseStamped, TOPIC_CHASER_POSE,
+                                                     QOS_RELIABLE),
+            TOPIC_TRUTH_METRICS: self.create_publisher(DiagnosticArray, TOPIC_TRUTH_METRICS,
+                                                       QOS_RELIABLE),
+            TOPIC_TRUTH_TARGET_ODOM: self.create_publisher(Odometry, TOPIC_TRUTH_TARGET_ODOM,
+                                                           QOS_RELIABLE),
+            TOPIC_TRUTH_VERDICTS: self.create_publisher(DiagnosticArray, TOPIC_TRUTH_VERDICTS,
+                                                        QOS_LATCHED),
+            TOPIC_MARKERS: self.create_publisher(MarkerArray, TOPIC_MARKERS, QOS_LATEST),
+        }
+        if TFMessage is not None:
+            self._pubs[TOPIC_TF] = self.create_publisher(TFMessage, TOPIC_TF, QOS_RELIABLE)
+        self._markers = None
+        if self._every["marker"]:
+            from .markers import SceneMarkers
+
+            self._markers = SceneMarkers(sim)
+
+        self._command: tuple[int, object] | None = None       # (stamp, parsed | error)
+        self._law_status: tuple[int, object] | None = None    # (stamp, LawStatus | error)
+        self._keeper_status: tuple[int, dict] | None = None
+        self._applied_ns = -1
+        self.create_subscription(JointState, TOPIC_WINCH_COMMAND, self._on_command,
+                                 QOS_RELIABLE)
+        self._law_status_sub = self.create_subscription(
+            DiagnosticArray, TOPIC_LAW_STATUS, self._on_law_status, QOS_RELIABLE)
+        self._keeper_status_sub = self.create_subscription(
+            DiagnosticArray, TOPIC_KEEPER_STATUS, self._on_keeper_status, QOS_RELIABLE)
+        self.create_service(SetBool, SERVICE_STATION_KEEPING, self._on_station_keeping)
+        self.result: CaptureResult | None = None
+        self.rejected_commands = 0
+        self.add_on_set_parameters_callback(self._on_set)
+        self.get_logger().info(
+            f"scenario {scenario.name!r}: {self.run.duration_s} s of sim time in steps of "
+            f"{sim.dt_s} s, {'lockstep' if self.lockstep else 'free-running'}")
+
+    def _declare(self, name, default, description, ranges=None, read_only=False):
+        desc = ParameterDescriptor(description=description, read_only=read_only)
+        if ranges:
+            desc.floating_point_range = ranges
+        self.declare_parameter(name, default, desc)
+        return self.get_parameter(name).value
+
+    def _on_set(self, params) -> SetParametersResult:
+        """The live parameters (not read_only) take effect at the next step."""
+        for param in params:
+            if param.name in _LIVE:
+                setattr(self, param.name, param.value)
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ incoming
+    def _on_command(self, msg: JointState) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        try:
+            self._command = (ns, parse_command(msg))
+        except CommandError as err:
+            self._command = (ns, err)
+            self.rejected_commands += 1
+            self.get_logger().warning(f"{TOPIC_WINCH_COMMAND} rejected: {err}")
+        self._answered("law", ns)
+
+    def _on_law_status(self, msg: DiagnosticArray) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        try:
+            self._law_status = (ns, parse_law_status(msg))
+        except ValueError as err:
+            self._law_status = (ns, err)
+            self.get_logger().warning(str(err))
+        self._answered("law", ns)
+
+    def _on_keeper_status(self, msg: DiagnosticArray) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        self._keeper_status = (ns, status_values(msg))
+        self._answered("keeper", ns)
+
+    def _answered(self, role: str, ns: int) -> None:
+        r = self._roles.get(role)
+        if r is None:
+            return
+        r.last_answer_wall = time.monotonic()
+        if r.lost:
+            r.lost = False
+            self.get_logger().info(f"{r.name} controller answers again; it is waited for "
+                                   "from the next tick")
+
+    def _on_station_keeping(self, request: SetBool.Request, response: SetBool.Response):
+        self.run.set_hold(bool(request.data))
+        response.success = True
+        response.message = (f"station keeping {'on' if request.data else 'off'} at "
+                            f"t = {self.run.sim.time_s:.3f} s")
+        return response
+
+    # ------------------------------------------------------------------ outgoing
+    def _publish_sensors(self, ns: int) -> None:
+        run = self.run
+        rigid = run.sim.rigid
+        m = run.measure()
+        q = tuple(float(v) for v in rigid.orientation_xyzw)
+        msgs = measurement_messages(m, ns, q, tuple(float(v) for v in
+                                                    rigid.angular_velocity_rad_s))
+        for topic, msg in zip(MEASUREMENT_TOPICS, msgs):
+            self._pubs[topic].publish(msg)
+        pose = PoseStamped()
+        pose.header = msgs[2].header
+        pose.pose = msgs[2].pose.pose
+        self._pubs[TOPIC_CHASER_POSE].publish(pose)
+        if TOPIC_TF in self._pubs:
+            self._publish_tf(ns, msgs[2])
+
+    def _publish_tf(self, ns: int, odom: Odometry) -> None:
+        rigid = self.run.sim.rigid
+        chaser = TransformStamped()
+        chaser.header = odom.header
+        chaser.child_frame_id = FRAME_CHASER
+        p = odom.pose.pose.position
+        chaser.transform.translation.x, chaser.transform.translation.y = p.x, p.y
+        chaser.transform.translation.z = p.z
+        chaser.transform.rotation = odom.pose.pose.orientation
+        target = TransformStamped()
+        target.header = odom.header
+        target.child_frame_id = FRAME_TARGET
+        t = target.transform
+        t.translation.x, t.translation.y, t.translation.z = (
+            float(v) for v in rigid.target_position_m)
+        t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w = (
+            float(v) for v in rigid.target_orientation_xyzw)
+        self._pubs[TOPIC_TF].publish(TFMessage(transforms=[chaser, target]))
+
+    def _publish_clock(self, ns: int) -> None:
+        self._pubs[TOPIC_CLOCK].publish(Clock(clock=ns_to_stamp(ns)))
+
+    def _publish_truth(self, ns: int) -> None:
+        row = self.run.last_sample()
+        self._pubs[TOPIC_TRUTH_METRICS].publish(status_message(
+            ns, "capture", "truth", "ground truth: no sensor gives these", row))
+        rigid = self.run.sim.rigid
+        odom = Odometry()
+        odom.header.stamp = ns_to_stamp(ns)
+        odom.header.frame_id = FRAME_WORLD
+        odom.child_frame_id = FRAME_TARGET
+        pos = odom.pose.pose.position
+        pos.x, pos.y, pos.z = (float(v) for v in rigid.target_position_m)
+        o = odom.pose.pose.orientation
+        q = tuple(float(v) for v in rigid.target_orientation_xyzw)
+        o.x, o.y, o.z, o.w = q
+        lin = odom.twist.twist.linear
+        lin.x, lin.y, lin.z = rotate(q, tuple(float(v) for v in rigid.target_velocity_m_s),
+                                     inverse=True)
+        ang = odom.twist.twist.angular
+        ang.x, ang.y, ang.z = rotate(q, tuple(float(v) for v in
+                                              rigid.target_angular_velocity_rad_s),
+                                     inverse=True)
+        self._pubs[TOPIC_TRUTH_TARGET_ODOM].publish(odom)
+
+    def _publish_verdicts(self, result: CaptureResult) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = ns_to_stamp(self.run.sim.time_ns)
+        for name, verdict in result.verdicts.to_dict().items():
+            passed = verdict.get("passed")
+            level = DiagnosticStatus.OK if passed else DiagnosticStatus.WARN
+            values = {k: v for k, v in verdict.items()}
+            arr.status.append(status_message(0, f"capture/{name}", "truth",
+                                             "yes" if passed else "no", values,
+                                             level).status[0])
+        self._pubs[TOPIC_TRUTH_VERDICTS].publish(arr)
+
+    # ------------------------------------------------------------------ the loop
+    def wait_for_controllers(self, executor) -> bool:
+        """Wait (wall time) until the controllers are matched on every topic of the tick."""
+        needs = [(self._pubs[t], 1) for t in MEASUREMENT_TOPICS]
+        wants = [self._law_status_sub]
+        if "keeper" in self._roles:
+            wants.append(self._keeper_status_sub)
+        deadline = time.monotonic() + self.startup_timeout_s
+        n_roles = len(self._roles)
+        while rclpy.ok():
+            ready = (all(pub.get_subscription_count() >= n_roles for pub, _ in needs)
+                     and all(sub.get_publisher_count() >= 1 for sub in wants))
+            if ready:
+                return True
+            if time.monotonic() > deadline:
+                self.get_logger().warning(
+                    f"controllers not all up after {self.startup_timeout_s} s; starting anyway "
+                    "(they will time out)")
+                return False
+            executor.spin_once(timeout_sec=0.05)
+        return False
+
+    def run_to_end(self, executor) -> CaptureResult | None:
+        """Step the whole scenario; returns the result (None if ROS shut down first)."""
+        run = self.run
+        sim = run.sim
+        every = self._every
+        wall0 = time.monotonic()
+        while rclpy.ok():
+            k = sim.step_count
+            ns = sim.time_ns
+            law_due, keeper_due = run.law_due, run.keeper_due
+            tick = law_due or keeper_due
+            if tick or k % every["sensor"] == 0:
+                self._publish_clock(ns)
+                self._publish_sensors(ns)
+            elif every["clock"] and k % every["clock"] == 0:
+                self._publish_clock(ns)
+            if tick:
+                if self.lockstep:
+                    self._await_answers(executor, ns, law_due, keeper_due)
+                else:
+                    for _ in range(8):
+                        executor.spin_once(timeout_sec=0.0)
+                self._apply_answers(ns, law_due, keeper_due)
+                run.record_tick()
+            if run.record_outputs():
+                self._publish_truth(ns)
+            if self._markers is not None and k % every["marker"] == 0:
+                self._pubs[TOPIC_MARKERS].publish(self._markers.build(ns))
+            if self.real_time_factor > 0.0 and k % every["sensor"] == 0:
+                ahead = wall0 + sim.time_s / self.real_time_factor - time.monotonic()
+                if ahead > 0.0:
+                    time.sleep(ahead)
+            if not run.step_physics():
+                break
+        if not rclpy.ok():
+            return None
+        self.result = run.result()
+        self._publish_verdicts(self.result)
+        self._publish_clock(sim.time_ns)
+        if self.output_dir:
+            from .capture_io import write_capture_outputs
+
+            write_capture_outputs(self.result, Path(self.output_dir), plots=self.plots)
+        v = self.result.verdicts.to_dict()
+        self.get_logger().info("done: " + ", ".join(
+            f"{k} {'yes' if d.get('passed') else 'no'}" for k, d in v.items()))
+        return self.result
+
+    def _due_roles(self, ns: int, law_due: bool, keeper_due: bool) -> list[str]:
+        return [r for r, due in (("law", law_due), ("keeper", keeper_due))
+                if due and r in self._roles]
+
+    def _has_answer(self, role: str, ns: int) -> bool:
+        if role == "law":
+            return (self._command is not None and self._command[0] == ns
+                    and self._law_status is not None and self._law_status[0] == ns)
+        return self._keeper_status is not None and self._keeper_status[0] == ns
+
+    def _await_answers(self, executor, ns: int, law_due: bool, keeper_due: bool) -> None:
+        waiting = [r for r in self._due_roles(ns, law_due, keeper_due)
+                   if not self._roles[r].lost]
+        start = time.monotonic()
+        resend = start + RESEND_S
+        while waiting and rclpy.ok():
+            waiting = [r for r in waiting if not self._has_answer(r, ns)]
+            if not waiting:
+                break
+            now = time.monotonic()
+            if now - start > self.controller_timeout_s:
+                for r in waiting:
+                    role = self._roles[r]
+                    role.lost = True
+                    what = ("winch braked (locked)" if r == "law"
+                            else "station keeping left as it is")
+                    self.get_logger().warning(
+                        f"{role.name} controller did not answer the tick at t = "
+                        f"{ns / 1e9:.3f} s within {self.controller_timeout_s} s: {what} until "
+                        "it answers again; not waited for meanwhile")
+                break
+            if now > resend:  # a sample lost at startup: send the tick again
+                self._publish_sensors(ns)
+                resend = now + RESEND_S
+            executor.spin_once(timeout_sec=min(0.05, max(0.0, resend - now)))
+
+    def _apply_answers(self, ns: int, law_due: bool, keeper_due: bool) -> None:
+        run = self.run
+        if law_due:
+            law = self._roles["law"]
+            if self.lockstep and law.lost:
+                self._brake()
+            elif not self.lockstep and (time.monotonic() - law.last_answer_wall
+                                        > self.controller_timeout_s):
+                if not law.lost:
+                    law.lost = True
+                    self.get_logger().warning(
+                        f"no winch command for {self.controller_timeout_s} s: winch braked")
+                self._brake()
+            elif self._command is not None and (self._command[0] == ns or not self.lockstep):
+                cmd_ns, parsed = self._command
+                if self.lockstep or cmd_ns > self._applied_ns:
+                    self._applied_ns = cmd_ns
+                    self._apply_parsed(parsed, cmd_ns)
+                else:
+                    run.apply_command(run.command, self._stage())
+        if keeper_due and "keeper" in self._roles:
+            status = self._keeper_status
+            if status is not None and status[0] == ns:
+                hold = status[1].get("hold") == "true"
+                if hold != run.hold:
+                    self.get_logger().warning(
+                        f"station keeping reports hold={hold} but the chaser is "
+                        f"{'held' if run.hold else 'free'}")
+
+    def _stage(self):
+        st = self._law_status
+        return None if st is None or isinstance(st[1], ValueError) else st[1].stage
+
+    def _apply_parsed(self, parsed, cmd_ns: int) -> None:
+        run = self.run
+        if isinstance(parsed, CommandError):
+            run.apply_command(run.command, self._stage())   # previous command stays
+            return
+        st = self._law_status
+        if st is not None and st[0] == cmd_ns and not isinstance(st[1], ValueError):
+            phase, closing, stage = st[1].phase, st[1].closing, st[1].stage
+        else:
+            phase, closing, stage = "external", run.command.closing, self._stage()
+        rate = parsed.rate_rad_s
+        if parsed.mode == "velocity":
+            r = run.sim.winch_radius_m
+            low = max(-self._limits.max_spool_out_m_s / r, -self._max_rate)
+            high = min(self._limits.max_spool_in_m_s / r, self._max_rate)
+            clamped = min(max(rate, low), high)
+            if clamped != rate:
+                self.get_logger().warning(
+                    f"{TOPIC_WINCH_COMMAND}: {rate} rad/s is outside the spooling limits "
+                    f"[{low:.4g}, {high:.4g}] rad/s; clamped", throttle_duration_sec=1.0)
+                rate = clamped
+        run.apply_command(WinchCommand(parsed.mode, rate, phase, closing), stage)
+
+    def _brake(self) -> None:
+        self.run.apply_command(WinchCommand("locked", 0.0, "controller_timeout",
+                                            self.run.command.closing), None)
+
+    def destroy_node(self):
+        self.run.close()
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = PhysicsNode()
+        except RuntimeError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.wait_for_controllers(executor)
+        node.run_to_end(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
