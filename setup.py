@@ -15,6 +15,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/scenarios", glob(f"{PACKAGE}/scenarios/*.yaml")),
         (f"share/{PACKAGE}/targets", glob(f"{PACKAGE}/targets/*.urdf")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -26,6 +27,11 @@ setup(
     entry_points={
         "console_scripts": [
             "tnet = tethered_net_sim.cli:main",
+            "physics_node = tethered_net_sim.physics_node:main",
+            "open_loop_controller = controllers.nodes.open_loop_node:main",
+            "pd_tension_controller = controllers.nodes.pd_tension_node:main",
+            "gain_scheduled_controller = controllers.nodes.gain_scheduled_node:main",
+            "station_keeping_controller = controllers.nodes.station_keeping_node:main",
         ],
     },
 )

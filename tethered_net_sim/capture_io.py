@@ -19,14 +19,36 @@ def write_series_csv(series: dict, path: Path) -> Path:
     return path
 
 
+COMMAND_COLUMNS = ("time_s", "mode", "rate_rad_s", "phase", "closing", "station_keeping")
+
+
+def write_commands_csv(commands, path: Path) -> Path:
+    """Every control tick's commands, exactly (floats as repr): what two runs compare."""
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(COMMAND_COLUMNS)
+        for t, c, hold in commands:
+            writer.writerow([repr(t), c.mode, repr(c.rate_rad_s), c.phase, c.closing, hold])
+    return path
+
+
+def capture_report(result: CaptureResult) -> dict:
+    """What capture.json holds (and `tnet capture --json` prints per scenario)."""
+    return {"scenario": result.scenario.name,
+            "duration_s": result.series["time_s"][-1].item(),
+            "verdicts": result.verdicts.to_dict(),
+            "figures": result.figures(),
+            "events": [[t, label] for t, label in result.events],
+            "control_ticks": len(result.commands),
+            "final_state_digest": result.final_state_digest,
+            "wall_time_s": result.wall_time_s}
+
+
 def write_capture_outputs(result: CaptureResult, run_dir: Path, plots: bool = True) -> list[Path]:
     run_dir.mkdir(parents=True, exist_ok=True)
-    written = [write_series_csv(result.series, run_dir / "series.csv")]
-    report = {"scenario": result.scenario.name,
-              "verdicts": result.verdicts.to_dict(),
-              "figures": result.figures(),
-              "events": [[t, label] for t, label in result.events],
-              "wall_time_s": result.wall_time_s}
+    written = [write_series_csv(result.series, run_dir / "series.csv"),
+               write_commands_csv(result.commands, run_dir / "commands.csv")]
+    report = capture_report(result)
     path = run_dir / "capture.json"
     path.write_text(json.dumps(report, indent=2) + "\n")
     written.append(path)

@@ -136,21 +136,22 @@ def _parse_times(text: str) -> tuple[float, ...]:
     return times
 
 
-def format_capture(result) -> str:
-    lines = [f"{result.scenario.name}: {result.scenario.simulation.duration_s:g} s simulated in "
-             f"{result.wall_time_s:.1f} s wall"]
-    for name, verdict in result.verdicts.to_dict().items():
+def format_capture(report: dict) -> str:
+    """The verdicts and key figures of a capture report (capture_io.capture_report)."""
+    lines = [f"{report['scenario']}: {report['duration_s']:g} s simulated in "
+             f"{report['wall_time_s']:.1f} s wall"]
+    for name, verdict in report["verdicts"].items():
         mark = {True: "yes", False: "no", None: "n/a"}[verdict["passed"]]
         lines.append(f"  {name:<14} {mark:<4} {verdict['evidence']}")
     lines.append("  key figures:")
-    for key, value in result.figures().items():
+    for key, value in report["figures"].items():
         lines.append(f"    {key:<28} {_fmt(value)}")
     return "\n".join(lines)
 
 
 def cmd_capture(args: argparse.Namespace) -> int:
     from .capture import run_capture
-    from .capture_io import write_capture_outputs
+    from .capture_io import capture_report, write_capture_outputs
 
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
@@ -165,16 +166,65 @@ def cmd_capture(args: argparse.Namespace) -> int:
             raise ScenarioError(str(exc), "target.urdf") from None
         run_dir = out_dir / scenario.name
         write_capture_outputs(result, run_dir, plots=not args.no_plots)
-        summary[scenario.name] = {"verdicts": result.verdicts.to_dict(),
-                                  "figures": result.figures(),
-                                  "events": [[t, label] for t, label in result.events],
-                                  "wall_time_s": result.wall_time_s}
+        report = capture_report(result)
+        summary[scenario.name] = report
         if not args.json:
-            print(format_capture(result))
+            print(format_capture(report))
             print(f"  outputs in {run_dir}/")
     if args.json:
         print(json.dumps(summary, indent=2))
     return 0
+
+
+def cmd_graph(args: argparse.Namespace) -> int:
+    from .graph import GraphError, compare_runs, run_graph
+
+    overrides = _overrides(args)
+    names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
+    scenarios = [load_scenario(name, overrides) for name in names]
+    for scenario in scenarios:
+        if scenario.target is None or scenario.control is None:
+            raise ScenarioError("the ROS graph runs capture scenarios (a target and a control "
+                                "section); use 'tnet deploy' for deployments", "control")
+    out_dir = Path(args.out)
+    summary, status = {}, 0
+    for scenario in scenarios:
+        run_dir = out_dir / scenario.name
+        if not args.quiet:
+            print(f"{scenario.name}: starting the graph (logs in {run_dir}/logs/)",
+                  file=sys.stderr)
+        try:
+            run = run_graph(scenario, run_dir, domain_id=args.domain_id,
+                            lockstep=not args.free_running,
+                            real_time_factor=args.real_time_factor, plots=args.plots)
+        except GraphError as exc:
+            print(f"tnet: error: {scenario.name}: {exc}", file=sys.stderr)
+            return 1
+        report = {**run.report, "graph_wall_time_s": run.wall_time_s,
+                  "ros_domain_id": run.domain_id}
+        if args.check_headless:
+            from .capture import run_capture
+            from .capture_io import write_capture_outputs
+
+            headless = run_capture(scenario)
+            write_capture_outputs(headless, run_dir / "headless", plots=False)
+            diffs = compare_runs(run_dir, run_dir / "headless")
+            report["headless_wall_time_s"] = headless.wall_time_s
+            report["identical_to_headless"] = not diffs
+            report["differences"] = diffs
+            status = status or (1 if diffs else 0)
+        summary[scenario.name] = report
+        if not args.json:
+            print(format_capture(report))
+            print(f"  graph wall time {run.wall_time_s:.1f} s on ROS_DOMAIN_ID "
+                  f"{run.domain_id}; outputs in {run_dir}/")
+            if args.check_headless:
+                print("  headless run: " + ("identical (commands and final state)" if not
+                                             report["differences"] else
+                                             "DIFFERENT: " + "; ".join(report["differences"])))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    return status
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -211,6 +261,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_capture)
+
+    p = sub.add_parser("graph", help="run a capture scenario through the ROS 2 node graph "
+                                     "(physics and controller nodes as processes)")
+    p.add_argument("scenario", help="capture scenario (" + ", ".join(CAPTURE_SCENARIOS)
+                   + "), 'all', or a YAML path")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter (every node reads the resolved scenario)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated time [s] (same as --set simulation.duration_s=S)")
+    p.add_argument("--out", default="out/graph", help="output folder (default out/graph)")
+    p.add_argument("--domain-id", type=int, default=None, metavar="N",
+                   help="ROS_DOMAIN_ID to use (default: a free one, locked for the run)")
+    p.add_argument("--free-running", action="store_true",
+                   help="do not wait for the controllers at each tick (not deterministic)")
+    p.add_argument("--real-time-factor", type=float, default=0.0, metavar="X",
+                   help="pace sim time at X times wall time (default 0: as fast as possible)")
+    p.add_argument("--check-headless", action="store_true",
+                   help="also run headless and compare commands and final state (exit 1 if "
+                        "they differ)")
+    p.add_argument("--plots", action="store_true", help="write the capture PNGs")
+    p.add_argument("--json", action="store_true", help="print the reports as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_graph)
     return parser
 
 

@@ -26,7 +26,7 @@ _CHASER = ColorRGBA(r=0.2, g=0.5, b=0.9, a=1.0)
 
 
 def _points(xyz: np.ndarray) -> list[Point]:
-    return [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in xyz]
+    return [Point(x=a, y=b, z=c) for a, b, c in xyz.tolist()]
 
 
 def _pose(position, rotation: np.ndarray) -> Pose:

@@ -72,8 +72,8 @@ class _Role:
 
 
 class PhysicsNode(Node):
-    def __init__(self):
-        super().__init__(NODE_NAME)
+    def __init__(self, **node_kwargs):
+        super().__init__(NODE_NAME, **node_kwargs)
         p = self._declare
         scenario_name = p("scenario", "gain_scheduled_station_keeping",
                           "capture scenario: packaged name or YAML path", read_only=True)
@@ -93,9 +93,10 @@ class PhysicsNode(Node):
         sensor_period = p("sensor_period_s", 0.0, "[s] sim-time period of the sensor and "
                           "truth topics; 0: the scenario's output interval",
                           _range(0.0, 10.0), read_only=True)
-        clock_period = p("clock_period_s", 0.01, "[s] sim-time period of /clock (also sent "
-                         "with every sensor sample)", _range(0.0, 10.0), read_only=True)
-        marker_period = p("marker_period_s", 1.0, "[s] sim-time period of /net/markers; 0: "
+        clock_period = p("clock_period_s", 0.0, "[s] sim-time period of /clock between "
+                         "sensor samples (it is always sent with them); 0: only with them",
+                         _range(0.0, 10.0), read_only=True)
+        marker_period = p("marker_period_s", 2.0, "[s] sim-time period of /net/markers; 0: "
                           "none", _range(0.0, 100.0), read_only=True)
         self.output_dir = p("output_dir", "", "directory for series.csv, capture.json and "
                             "commands.csv at the end; empty: none", read_only=True)
@@ -308,7 +309,7 @@ class PhysicsNode(Node):
             wants.append(self._keeper_status_sub)
         deadline = time.monotonic() + self.startup_timeout_s
         n_roles = len(self._roles)
-        while rclpy.ok():
+        while self.context.ok():
             ready = (all(pub.get_subscription_count() >= n_roles for pub, _ in needs)
                      and all(sub.get_publisher_count() >= 1 for sub in wants))
             if ready:
@@ -327,7 +328,7 @@ class PhysicsNode(Node):
         sim = run.sim
         every = self._every
         wall0 = time.monotonic()
-        while rclpy.ok():
+        while self.context.ok():
             k = sim.step_count
             ns = sim.time_ns
             law_due, keeper_due = run.law_due, run.keeper_due
@@ -355,7 +356,7 @@ class PhysicsNode(Node):
                     time.sleep(ahead)
             if not run.step_physics():
                 break
-        if not rclpy.ok():
+        if not self.context.ok():
             return None
         self.result = run.result()
         self._publish_verdicts(self.result)
@@ -384,7 +385,7 @@ class PhysicsNode(Node):
                    if not self._roles[r].lost]
         start = time.monotonic()
         resend = start + RESEND_S
-        while waiting and rclpy.ok():
+        while waiting and self.context.ok():
             waiting = [r for r in waiting if not self._has_answer(r, ns)]
             if not waiting:
                 break

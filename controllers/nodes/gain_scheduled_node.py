@@ -15,8 +15,8 @@ class GainScheduledNode(WinchLawNode):
     TUNABLES = PD_TUNABLES
     DEFAULT_SCENARIO = "gain_scheduled"
 
-    def __init__(self):
-        super().__init__("gain_scheduled_controller")
+    def __init__(self, **node_kwargs):
+        super().__init__("gain_scheduled_controller", **node_kwargs)
 
 
 def main(args=None) -> int:

@@ -144,8 +144,8 @@ class MeasurementNode(Node):
 
     period_ns: int = 0
 
-    def __init__(self, name: str):
-        super().__init__(name)
+    def __init__(self, name: str, **node_kwargs):
+        super().__init__(name, **node_kwargs)
         self._assembler = MeasurementAssembler()
         self._last_tick_ns: int | None = None
 
@@ -195,8 +195,8 @@ class WinchLawNode(MeasurementNode):
     TUNABLES: tuple[Tunable, ...] = ()
     DEFAULT_SCENARIO = ""
 
-    def __init__(self, name: str):
-        super().__init__(name)
+    def __init__(self, name: str, **node_kwargs):
+        super().__init__(name, **node_kwargs)
         scenario = load_scenario_param(self, self.DEFAULT_SCENARIO)
         control = scenario.control
         if control.law not in (self.LAW, *self.ALSO):

@@ -12,8 +12,8 @@ class OpenLoopNode(WinchLawNode):
     TUNABLES = LIMIT_TUNABLES
     DEFAULT_SCENARIO = "open_loop"
 
-    def __init__(self):
-        super().__init__("open_loop_controller")
+    def __init__(self, **node_kwargs):
+        super().__init__("open_loop_controller", **node_kwargs)
 
 
 def main(args=None) -> int:

@@ -20,8 +20,8 @@ class PDTensionNode(WinchLawNode):
     TUNABLES = PD_TUNABLES
     DEFAULT_SCENARIO = "pd"
 
-    def __init__(self, name: str = "pd_tension_controller"):
-        super().__init__(name)
+    def __init__(self, **node_kwargs):
+        super().__init__("pd_tension_controller", **node_kwargs)
 
 
 def main(args=None) -> int:

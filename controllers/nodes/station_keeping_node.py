@@ -23,15 +23,15 @@ from .law_node import MeasurementNode, StartupError, load_scenario_param, run_no
 
 
 class StationKeepingNode(MeasurementNode):
-    def __init__(self):
-        super().__init__("station_keeping_controller")
+    def __init__(self, **node_kwargs):
+        super().__init__("station_keeping_controller", **node_kwargs)
         scenario = load_scenario_param(self, "gain_scheduled_station_keeping")
         config = scenario.control.station_keeping
         if config is None:
             raise StartupError(f"scenario {scenario.name!r} has no control.station_keeping")
         self.declare_parameter("trigger_drop_m", config.trigger_drop_m, ParameterDescriptor(
             description="[m] hold the chaser once its z has dropped this much",
-            floating_point_range=[FloatingPointRange(from_value=0.001, to_value=100.0,
+            floating_point_range=[FloatingPointRange(from_value=1.0e-9, to_value=100.0,
                                                      step=0.0)]))
         self.declare_parameter(
             "release_s", -1.0 if config.release_s is None else config.release_s,

@@ -1,0 +1,247 @@
+"""The ROS 2 nodes in-process with rclpy: topics and types, sim-time stamps, the lockstep
+wait, the controller timeout, bad commands, live parameters, and equality with headless."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped, PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
+
+from controllers.nodes.gain_scheduled_node import GainScheduledNode
+from controllers.nodes.open_loop_node import OpenLoopNode
+from controllers.nodes.pd_tension_node import PDTensionNode
+from controllers.nodes.station_keeping_node import StationKeepingNode
+from controllers.ros_interface import (TOPIC_WINCH_COMMAND, stamp_to_ns)
+from tethered_net_sim.capture import run_capture
+from tethered_net_sim.graph import DomainLease
+from tethered_net_sim.physics_node import PhysicsNode
+from tethered_net_sim.scenario import load_scenario, scenario_to_dict
+
+EXPECTED_TOPICS = {
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/winch/joint_states": "sensor_msgs/msg/JointState",
+    "/tether/joint_states": "sensor_msgs/msg/JointState",
+    "/chaser/odom": "nav_msgs/msg/Odometry",
+    "/chaser/pose": "geometry_msgs/msg/PoseStamped",
+    "/chaser/accel": "geometry_msgs/msg/AccelStamped",
+    "/winch/joint_command": "sensor_msgs/msg/JointState",
+    "/winch/controller_status": "diagnostic_msgs/msg/DiagnosticArray",
+    "/truth/capture/metrics": "diagnostic_msgs/msg/DiagnosticArray",
+    "/truth/capture/verdicts": "diagnostic_msgs/msg/DiagnosticArray",
+    "/truth/target/odom": "nav_msgs/msg/Odometry",
+    "/net/markers": "visualization_msgs/msg/MarkerArray",
+}
+PROBED = {"/clock": Clock, "/winch/joint_states": JointState,
+          "/tether/joint_states": JointState, "/chaser/odom": Odometry,
+          "/chaser/pose": PoseStamped, "/chaser/accel": AccelStamped,
+          "/truth/capture/metrics": DiagnosticArray, "/truth/target/odom": Odometry,
+          "/net/markers": MarkerArray}
+
+
+@pytest.fixture
+def ros():
+    lease = DomainLease()
+    rclpy.init(domain_id=lease.domain_id)
+    executor = SingleThreadedExecutor()
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    yield executor, add
+    for node in nodes:
+        executor.remove_node(node)
+        node.destroy_node()
+    executor.shutdown()
+    rclpy.shutdown()
+    lease.release()
+
+
+def params(**values) -> dict:
+    return {"parameter_overrides": [Parameter(k, value=v) for k, v in values.items()]}
+
+
+def drain(executor, seconds: float = 0.5) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
+
+
+def scenario_file(tmp_path, name: str, overrides: dict) -> str:
+    import yaml
+
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(scenario_to_dict(load_scenario(name, overrides))))
+    return str(path)
+
+
+def test_topics_types_and_sim_time_stamps(ros):
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=1.0,
+                                       marker_period_s=0.5, use_sim_time=True)))
+    add(OpenLoopNode(**params(scenario="open_loop", use_sim_time=True)))
+    probe = add(rclpy.create_node("probe"))
+    got = {t: [] for t in PROBED}
+    for topic, kind in PROBED.items():
+        probe.create_subscription(kind, topic, got[topic].append, QoSProfile(depth=1000))
+    verdicts = []
+    probe.create_subscription(DiagnosticArray, "/truth/capture/verdicts", verdicts.append,
+                              QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                         durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    assert physics.wait_for_controllers(executor)
+    result = physics.run_to_end(executor)
+    drain(executor)
+
+    names = dict((n, t[0]) for n, t in probe.get_topic_names_and_types())
+    for topic, kind in EXPECTED_TOPICS.items():
+        assert names.get(topic) == kind, topic
+    # sensors at the output interval (0.05 s) from t = 0 to 1 s, stamped in sim time
+    stamps = [stamp_to_ns(m.header.stamp) for m in got["/winch/joint_states"]]
+    assert stamps == [k * 50_000_000 for k in range(21)]
+    for topic in ("/tether/joint_states", "/chaser/odom", "/chaser/accel", "/chaser/pose"):
+        assert [stamp_to_ns(m.header.stamp) for m in got[topic]] == stamps, topic
+    clock = [stamp_to_ns(m.clock) for m in got["/clock"]]
+    assert clock == sorted(clock) and clock[-1] == 1_000_000_000
+    assert len(clock) >= 21                  # with every sensor sample at least
+    winch = got["/winch/joint_states"][-1]
+    assert list(winch.name) == ["winch"] and len(winch.effort) == 1
+    assert list(got["/tether/joint_states"][-1].name) == ["tether_1", "tether_2"]
+    assert got["/chaser/odom"][0].header.frame_id == "world"
+    assert got["/chaser/odom"][0].child_frame_id == "chaser"
+    assert len(got["/net/markers"]) == 3     # t = 0, 0.5, 1.0 (marker_period_s 0.5)
+    net = got["/net/markers"][0].markers[0]
+    assert net.ns == "net" and len(net.points) == 2 * len(result.thread_nodes)
+    truth = {kv.key: kv.value for kv in got["/truth/capture/metrics"][-1].status[0].values}
+    assert float(truth["time_s"]) == pytest.approx(1.0)
+    assert float(truth["mouth_area_ratio"]) == result.series["mouth_area_ratio"][-1]
+    assert verdicts and {s.name for s in verdicts[0].status} == {
+        "capture/first_contact", "capture/closure", "capture/slip_off", "capture/containment"}
+
+
+def test_lockstep_waits_for_a_slow_controller(ros):
+    """A law that takes 20 ms of wall time per tick still sets every step's command: the
+    run equals the headless one (a physics node that did not wait would lag a tick)."""
+    executor, add = ros
+    duration = 15.3                          # over the 15 s switch to spooling out
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=duration,
+                                       marker_period_s=0.0)))
+    rclpy_ctx_exec = SingleThreadedExecutor()
+    law = OpenLoopNode(**params(scenario="open_loop"))
+    slow_tick = law.on_tick
+
+    def on_tick(ns, m):
+        time.sleep(0.02)
+        slow_tick(ns, m)
+
+    law.on_tick = on_tick
+    rclpy_ctx_exec.add_node(law)
+    thread = threading.Thread(target=rclpy_ctx_exec.spin, daemon=True)
+    thread.start()
+    try:
+        physics.wait_for_controllers(executor)
+        result = physics.run_to_end(executor)
+    finally:
+        rclpy_ctx_exec.shutdown()
+        law.destroy_node()
+    reference = run_capture(load_scenario("open_loop"), duration_s=duration)
+    assert result.commands == reference.commands
+    assert result.final_state_digest == reference.final_state_digest
+    assert all(c.phase != "controller_timeout" for _, c, _ in result.commands)
+
+
+def test_controller_timeout_brakes_the_winch_and_the_node_steps_on(ros, caplog):
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.5,
+                                       controller_timeout_s=0.2, startup_timeout_s=0.0,
+                                       marker_period_s=0.0)))
+    t0 = time.monotonic()
+    result = physics.run_to_end(executor)
+    # the first tick waits 0.2 s; the lost controller is not waited for again
+    assert time.monotonic() - t0 < 5.0
+    assert len(result.commands) == 6
+    assert all(c.mode == "locked" and c.phase == "controller_timeout"
+               for _, c, _ in result.commands)
+    assert result.series["winch_rate_rad_s"].max() == 0.0
+    assert physics.run.sim.step_count == 500
+
+
+def test_bad_commands_are_rejected_and_physics_keeps_stepping(ros):
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.3, lockstep=False,
+                                       controller_timeout_s=100.0, startup_timeout_s=0.0,
+                                       marker_period_s=0.0)))
+    probe = add(rclpy.create_node("commander"))
+    pub = probe.create_publisher(JointState, TOPIC_WINCH_COMMAND, 50)
+    bad = [dict(name=["winch"], velocity=[math.nan]),
+           dict(name=["winch"], velocity=[math.inf]),
+           dict(name=["winch"], velocity=[1.0, 2.0]),
+           dict(name=["spool"], velocity=[1.0]),
+           dict(name=["winch"], effort=[3.0]),
+           dict(name=["winch"], position=[0.5]),
+           dict(name=["winch"], velocity=[1.0], effort=[0.0])]
+    end = time.monotonic() + 5.0
+    while pub.get_subscription_count() < 1 and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    for fields in bad:
+        pub.publish(JointState(**fields))
+    pub.publish(JointState(name=["winch"], velocity=[1.0e4]))   # beyond the spool limits
+    drain(executor, 0.3)                                         # let them arrive
+    result = physics.run_to_end(executor)
+    assert physics.rejected_commands == len(bad)
+    assert physics.run.sim.step_count == 300
+    assert math.isfinite(physics.run.sim.x.sum())
+    # the last (valid) one is applied, clamped to 2 m/s reel-in over the drum radius
+    limit = 2.0 / physics.run.sim.winch_radius_m
+    mode, rate = result.commands[-1][1].mode, result.commands[-1][1].rate_rad_s
+    assert (mode, rate) == ("velocity", pytest.approx(limit))
+
+
+def test_gains_are_live_parameters_with_ranges(ros):
+    executor, add = ros
+    node = add(PDTensionNode(**params(scenario="pd", kp_rad_s_per_n=-1.5)))
+    assert node.law._config.kp_rad_s_per_n == -1.5           # a startup override
+    desc = node.describe_parameter("kp_rad_s_per_n")
+    assert desc.description and desc.floating_point_range[0].from_value == -100.0
+    ok = node.set_parameters([Parameter("kd_rad_per_n", value=0.05)])[0]
+    assert ok.successful and node.law._config.kd_rad_per_n == 0.05
+    refused = node.set_parameters([Parameter("t_ref_n", value=-1.0)])[0]
+    assert not refused.successful and node.law._config.t_ref_n == 20.0
+    refused = node.set_parameters([Parameter("pd_start_s", value=10.0)])[0]
+    assert not refused.successful and "lead_in" in refused.reason   # config's own check
+
+
+def test_station_keeping_through_the_service_equals_headless(ros, tmp_path):
+    executor, add = ros
+    duration = 3.0
+    # a threaded tether pulls the chaser from the first second (a folded one is slack)
+    path = scenario_file(tmp_path, "gain_scheduled_station_keeping", {
+        "tether.initial_layout": "threaded",
+        "control.station_keeping.trigger_drop_m": 1.0e-5,
+        "control.station_keeping.release_s": 2.5})
+    physics = add(PhysicsNode(**params(scenario=path, duration_s=duration,
+                                       marker_period_s=0.0)))
+    add(GainScheduledNode(**params(scenario=path)))
+    keeper = add(StationKeepingNode(**params(scenario=path)))
+    keeper.start_listening()
+    physics.wait_for_controllers(executor)
+    result = physics.run_to_end(executor)
+    reference = run_capture(load_scenario(path), duration_s=duration)
+    labels = [e for _, e in reference.events]
+    assert "station_keeping:on" in labels and "station_keeping:off" in labels
+    assert sorted(result.events) == sorted(reference.events)
+    assert result.commands == reference.commands
+    assert result.final_state_digest == reference.final_state_digest

@@ -1,0 +1,192 @@
+"""A scenario's whole ROS 2 graph as separate processes, for machines without `ros2 launch`.
+
+`run_graph` writes the resolved scenario next to the outputs (every node reads that one
+file, so `--set` overrides reach them all), starts the scenario's controller nodes and the
+physics node on a ROS domain id of their own, waits for the physics node to finish, stops
+the rest with SIGINT (SIGTERM, then SIGKILL, if they hang) and reads back the capture report.
+Ctrl-C does the same at once. Node logs go to ``<out>/logs/<node>.log``.
+
+Domain ids: a run holds an exclusive lock on ``<tmp>/tethered_net_sim-domain-<id>.lock`` for
+the id it uses, so two runs on one machine never share one; discovery is kept to localhost.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from .scenario import Scenario, scenario_to_dict
+
+PHYSICS_MODULE = "tethered_net_sim.physics_node"
+LAW_MODULES = {
+    "free": "controllers.nodes.open_loop_node",
+    "open_loop": "controllers.nodes.open_loop_node",
+    "pd": "controllers.nodes.pd_tension_node",
+    "gain_scheduled": "controllers.nodes.gain_scheduled_node",
+}
+KEEPER_MODULE = "controllers.nodes.station_keeping_node"
+DOMAIN_IDS = range(1, 101)     # 0 is everyone's default; ids above ~101 clash with ports
+STOP_GRACE_S = 10.0
+
+
+class GraphError(RuntimeError):
+    """The graph could not run to the end; the text says which node and why."""
+
+
+def graph_nodes(scenario: Scenario) -> list[tuple[str, str]]:
+    """(label, module) of every node the scenario's graph runs, physics last."""
+    nodes = [("winch_law", LAW_MODULES[scenario.control.law])]
+    if scenario.control.station_keeping is not None:
+        nodes.append(("station_keeping", KEEPER_MODULE))
+    nodes.append(("physics", PHYSICS_MODULE))
+    return nodes
+
+
+class DomainLease:
+    """An exclusive ROS_DOMAIN_ID for this process, held until `release`."""
+
+    def __init__(self, wanted: int | None = None):
+        self._fh = None
+        ids = [wanted] if wanted is not None else list(DOMAIN_IDS)
+        start = os.getpid() % len(ids)
+        for domain in ids[start:] + ids[:start]:
+            path = Path(tempfile.gettempdir()) / f"tethered_net_sim-domain-{domain}.lock"
+            fh = open(path, "a")
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.close()
+                continue
+            self._fh = fh
+            self.domain_id = domain
+            return
+        raise GraphError(f"ROS domain id {wanted} is in use by another run" if wanted
+                         is not None else "every ROS domain id 1-100 is in use")
+
+    def release(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+
+@dataclass
+class GraphRun:
+    report: dict
+    wall_time_s: float
+    domain_id: int
+    out_dir: Path
+    exit_codes: dict[str, int | None] = field(default_factory=dict)
+
+
+def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S) -> None:
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        alive = [p for p in procs.values() if p.poll() is None]
+        if not alive:
+            return
+        for p in alive:
+            p.send_signal(sig)
+        deadline = time.monotonic() + grace_s
+        while time.monotonic() < deadline and any(p.poll() is None for p in alive):
+            time.sleep(0.05)
+
+
+def _log_tail(path: Path, lines: int = 15) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return "(no log)"
+
+
+def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = None,
+              domain_id: int | None = None, lockstep: bool = True,
+              real_time_factor: float = 0.0, plots: bool = False,
+              physics_params: dict | None = None, progress=None) -> GraphRun:
+    """Run the scenario's graph to the end; raises `GraphError` if a node fails."""
+    out_dir = Path(out_dir).absolute()
+    logs = out_dir / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    scenario_file = out_dir / "scenario.yaml"
+    scenario_file.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
+    (out_dir / "capture.json").unlink(missing_ok=True)
+    lease = DomainLease(domain_id)
+    env = {**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id),
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "RMW_IMPLEMENTATION": os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp"),
+           "PYTHONUNBUFFERED": "1"}
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    params = {"scenario": str(scenario_file), "use_sim_time": True}
+    physics = {**params, "output_dir": str(out_dir), "lockstep": lockstep,
+               "real_time_factor": float(real_time_factor), "plots": plots,
+               **(physics_params or {})}
+    if duration_s is not None:
+        physics["duration_s"] = float(duration_s)
+    procs: dict[str, subprocess.Popen] = {}
+    files = []
+    wall0 = time.perf_counter()
+    try:
+        for label, module in graph_nodes(scenario):
+            args = [sys.executable, "-m", module, "--ros-args"]
+            for key, value in (physics if label == "physics" else params).items():
+                text = ("true" if value else "false") if isinstance(value, bool) else value
+                args += ["-p", f"{key}:={text}"]
+            log = open(logs / f"{label}.log", "w")
+            files.append(log)
+            procs[label] = subprocess.Popen(args, env=env, stdout=log,
+                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                            start_new_session=True)
+        physics_proc = procs["physics"]
+        while physics_proc.poll() is None:
+            for label, p in procs.items():
+                if label != "physics" and p.poll() is not None and p.returncode != 0:
+                    raise GraphError(f"node {label} exited with {p.returncode}:\n"
+                                     + _log_tail(logs / f"{label}.log"))
+            if progress is not None:
+                progress()
+            time.sleep(0.1)
+        if physics_proc.returncode != 0:
+            raise GraphError(f"physics node exited with {physics_proc.returncode}:\n"
+                             + _log_tail(logs / "physics.log"))
+    finally:
+        _stop(procs)
+        for f in files:
+            f.close()
+        lease.release()
+    wall = time.perf_counter() - wall0
+    report_path = out_dir / "capture.json"
+    if not report_path.exists():
+        raise GraphError(f"physics node wrote no {report_path}:\n"
+                         + _log_tail(logs / "physics.log"))
+    return GraphRun(report=json.loads(report_path.read_text()), wall_time_s=wall,
+                    domain_id=lease.domain_id, out_dir=out_dir,
+                    exit_codes={k: p.returncode for k, p in procs.items()})
+
+
+def compare_runs(a_dir: Path, b_dir: Path) -> list[str]:
+    """Differences between two runs' command logs and final states (empty: identical)."""
+    diffs = []
+    a_cmd = (Path(a_dir) / "commands.csv").read_text().splitlines()
+    b_cmd = (Path(b_dir) / "commands.csv").read_text().splitlines()
+    if a_cmd != b_cmd:
+        n = next((i for i, (x, y) in enumerate(zip(a_cmd, b_cmd)) if x != y),
+                 min(len(a_cmd), len(b_cmd)))
+        diffs.append(f"commands differ from row {n} ({len(a_cmd) - 1} vs {len(b_cmd) - 1} "
+                     f"ticks): {a_cmd[n] if n < len(a_cmd) else '-'} | "
+                     f"{b_cmd[n] if n < len(b_cmd) else '-'}")
+    a = json.loads((Path(a_dir) / "capture.json").read_text())
+    b = json.loads((Path(b_dir) / "capture.json").read_text())
+    if a["final_state_digest"] != b["final_state_digest"]:
+        diffs.append("final states differ (state digests "
+                     f"{a['final_state_digest'][:12]} vs {b['final_state_digest'][:12]})")
+    if a["verdicts"] != b["verdicts"]:
+        diffs.append("verdicts differ")
+    return diffs
