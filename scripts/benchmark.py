@@ -4,13 +4,19 @@ Prints the median of several runs (the machines are shared and noisy), after one
 warm-up run that compiles the kernels. Deployment scenarios (none, center, single, double) run
 through `run_deployment`; capture scenarios (free, open_loop, pd, gain_scheduled,
 gain_scheduled_station_keeping) through `run_capture`, control law and criteria included.
-Usage: python scripts/benchmark.py [--repeats N] [--scenarios NAME ...]
+With --graph, each capture scenario also runs through the ROS 2 graph (`run_graph`: physics
+and controller nodes as processes, lockstep), alternating with the headless runs so both see
+the same machine load, and the ratio of the medians is printed (whole graph wall time:
+process start-up and shut-down included).
+Usage: python scripts/benchmark.py [--repeats N] [--scenarios NAME ...] [--graph]
 """
 from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
+from pathlib import Path
 
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.deployment import run_deployment
@@ -35,12 +41,37 @@ def time_scenario(name: str, repeats: int) -> list[float]:
     return walls
 
 
+def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[float]]:
+    """(headless walls, graph walls, physics-node walls), runs interleaved."""
+    from tethered_net_sim.graph import compare_runs, run_graph
+    from tethered_net_sim.capture_io import write_capture_outputs
+
+    _run(name, {"simulation.duration_s": 0.2})
+    scenario = load_scenario(name)
+    headless, graph, physics = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats):
+            t0 = time.perf_counter()
+            result = run_capture(scenario)
+            headless.append(time.perf_counter() - t0)
+            run = run_graph(scenario, Path(tmp) / f"graph{i}")
+            graph.append(run.wall_time_s)
+            physics.append(run.report["wall_time_s"])
+            write_capture_outputs(result, Path(tmp) / f"headless{i}", plots=False)
+            diffs = compare_runs(run.out_dir, Path(tmp) / f"headless{i}")
+            if diffs:
+                raise SystemExit(f"{name}: graph run differs from headless: {diffs}")
+    return headless, graph, physics
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scenarios", nargs="+",
                         default=["double", "gain_scheduled_station_keeping"],
                         help="scenario names (default: double gain_scheduled_station_keeping)")
+    parser.add_argument("--graph", action="store_true",
+                        help="also time capture scenarios through the ROS 2 graph")
     args = parser.parse_args()
     width = max(10, *(len(n) for n in args.scenarios))
     print(f"{'scenario':<{width}} {'sim [s]':>8} {'median wall [s]':>16} {'min':>7} {'max':>7} "
@@ -51,6 +82,18 @@ def main() -> None:
         med = statistics.median(walls)
         print(f"{name:<{width}} {duration:>8.1f} {med:>16.2f} {min(walls):>7.2f} "
               f"{max(walls):>7.2f} {duration / med:>17.2f}", flush=True)
+    if args.graph:
+        print(f"\n{'scenario':<{width}} {'headless [s]':>13} {'graph [s]':>10} "
+              f"{'physics node [s]':>17} {'graph / headless':>17}   (medians; runs identical)")
+        for name in args.scenarios:
+            if name not in CAPTURE_SCENARIOS:
+                continue
+            headless, graph, physics = time_graph(name, args.repeats)
+            h, g = statistics.median(headless), statistics.median(graph)
+            print(f"{name:<{width}} {h:>13.2f} {g:>10.2f} {statistics.median(physics):>17.2f} "
+                  f"{g / h:>17.3f}", flush=True)
+            print(f"  headless {', '.join(f'{w:.2f}' for w in headless)}; graph "
+                  f"{', '.join(f'{w:.2f}' for w in graph)}", flush=True)
 
 
 if __name__ == "__main__":

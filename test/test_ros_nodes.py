@@ -23,7 +23,7 @@ from controllers.nodes.gain_scheduled_node import GainScheduledNode
 from controllers.nodes.open_loop_node import OpenLoopNode
 from controllers.nodes.pd_tension_node import PDTensionNode
 from controllers.nodes.station_keeping_node import StationKeepingNode
-from controllers.ros_interface import (TOPIC_WINCH_COMMAND, stamp_to_ns)
+from controllers.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.graph import DomainLease
 from tethered_net_sim.physics_node import PhysicsNode
@@ -139,7 +139,7 @@ def test_lockstep_waits_for_a_slow_controller(ros):
     duration = 15.3                          # over the 15 s switch to spooling out
     physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=duration,
                                        marker_period_s=0.0)))
-    rclpy_ctx_exec = SingleThreadedExecutor()
+    law_executor = SingleThreadedExecutor()
     law = OpenLoopNode(**params(scenario="open_loop"))
     slow_tick = law.on_tick
 
@@ -148,14 +148,14 @@ def test_lockstep_waits_for_a_slow_controller(ros):
         slow_tick(ns, m)
 
     law.on_tick = on_tick
-    rclpy_ctx_exec.add_node(law)
-    thread = threading.Thread(target=rclpy_ctx_exec.spin, daemon=True)
+    law_executor.add_node(law)
+    thread = threading.Thread(target=law_executor.spin, daemon=True)
     thread.start()
     try:
         physics.wait_for_controllers(executor)
         result = physics.run_to_end(executor)
     finally:
-        rclpy_ctx_exec.shutdown()
+        law_executor.shutdown()
         law.destroy_node()
     reference = run_capture(load_scenario("open_loop"), duration_s=duration)
     assert result.commands == reference.commands

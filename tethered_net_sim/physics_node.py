@@ -15,7 +15,6 @@ until that controller answers again.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from pathlib import Path

@@ -1,0 +1,216 @@
+"""The graph as separate processes over DDS (`tnet graph`), the wire format, colcon, launch."""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from controllers import Measurement, WinchCommand
+from controllers.ros_interface import (CommandError, MeasurementAssembler, command_message,
+                                       measurement_messages, parse_command, rotate)
+from tethered_net_sim.capture import run_capture
+from tethered_net_sim.capture_io import write_capture_outputs
+from tethered_net_sim.graph import DomainLease, compare_runs, graph_nodes, run_graph
+from tethered_net_sim.scenario import CAPTURE_SCENARIOS, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+NODE_EXECUTABLES = ("physics_node", "open_loop_controller", "pd_tension_controller",
+                    "gain_scheduled_controller", "station_keeping_controller")
+
+
+# ----------------------------------------------------------------------------- wire format
+@pytest.mark.parametrize("fields, reason", [
+    (dict(name=["winch"], velocity=[math.nan]), "finite"),
+    (dict(name=["winch"], velocity=[-math.inf]), "finite"),
+    (dict(name=["winch"], velocity=[1.0, 2.0]), "1 entry"),
+    (dict(name=[], velocity=[1.0]), "name"),
+    (dict(name=["winch", "other"], velocity=[1.0]), "name"),
+    (dict(name=["winch"], effort=[0.5]), "no torque mode"),
+    (dict(name=["winch"], position=[0.0]), "position"),
+    (dict(name=["winch"], velocity=[1.0], effort=[0.0]), "not both"),
+])
+def test_bad_command_messages_name_what_is_wrong(fields, reason):
+    with pytest.raises(CommandError, match=reason):
+        parse_command(JointState(**fields))
+
+
+@pytest.mark.parametrize("command", [WinchCommand("velocity", -3.25, "p", False),
+                                     WinchCommand("free", 0.0, "p", False),
+                                     WinchCommand("locked", 0.0, "p", True)])
+def test_commands_round_trip(command):
+    parsed = parse_command(command_message(command, 123))
+    assert (parsed.mode, parsed.rate_rad_s) == (command.mode, command.rate_rad_s)
+
+
+def test_measurements_round_trip_through_messages():
+    m = Measurement(time_s=12.3, tether_length_m=(40.1, 40.2), tether_rate_m_s=(0.5, 0.5),
+                    winch_angle_rad=-3.0, winch_rate_rad_s=1.25, winch_torque_n_m=0.7,
+                    chaser_position_m=(0.1, -0.2, 2.7), chaser_velocity_m_s=(1e-3, 2e-3, -5e-3),
+                    chaser_acceleration_m_s2=(1e-4, 0.0, -2e-4))
+    q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
+    msgs = measurement_messages(m, 12_300_000_000, q, (0.0, 0.0, 0.01))
+    asm = MeasurementAssembler()
+    out = [asm.add(t, msg) for t, msg in zip(("/winch/joint_states", "/tether/joint_states",
+                                              "/chaser/odom", "/chaser/accel"), msgs)]
+    assert out[:3] == [None, None, None]
+    ns, back = out[3]
+    assert ns == 12_300_000_000 and back.time_s == m.time_s
+    # scalars and positions travel as float64: exact
+    for key in ("tether_length_m", "tether_rate_m_s", "winch_angle_rad", "winch_rate_rad_s",
+                "winch_torque_n_m", "chaser_position_m"):
+        assert getattr(back, key) == getattr(m, key), key
+    # body-frame vectors come back through a rotation and its inverse: to rounding
+    assert back.chaser_velocity_m_s == pytest.approx(m.chaser_velocity_m_s, abs=1e-18)
+    # the body frame is the body frame: a rotation by q of the body vector gives world
+    body = msgs[2].twist.twist.linear
+    assert rotate(q, (body.x, body.y, body.z)) == pytest.approx(m.chaser_velocity_m_s)
+
+
+# ----------------------------------------------------------------------------- processes
+def _headless_dir(tmp_path: Path, name: str, duration_s: float) -> Path:
+    result = run_capture(load_scenario(name), duration_s=duration_s)
+    out = tmp_path / f"{name}-headless"
+    write_capture_outputs(result, out, plots=False)
+    return out
+
+
+def test_two_graphs_side_by_side_equal_their_headless_runs(tmp_path):
+    """Separate processes over DDS, two graphs at once: each gets its own domain id and each
+    run is bit-identical to its headless run (a crossed command would change it)."""
+    runs, errors = {}, []
+    cases = {"open_loop": 15.5, "gain_scheduled_station_keeping": 15.5}
+
+    def go(name, duration):
+        try:
+            scenario = load_scenario(name, {"simulation.duration_s": duration})
+            runs[name] = run_graph(scenario, tmp_path / name)
+        except Exception as err:                      # reported below, with its node log
+            errors.append(f"{name}: {err}")
+
+    threads = [threading.Thread(target=go, args=item) for item in cases.items()]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors, errors
+    assert runs["open_loop"].domain_id != runs["gain_scheduled_station_keeping"].domain_id
+    for name, duration in cases.items():
+        run = runs[name]
+        assert set(run.exit_codes) == {label for label, _ in graph_nodes(load_scenario(name))}
+        assert all(code is not None for code in run.exit_codes.values())
+        assert compare_runs(run.out_dir, _headless_dir(tmp_path, name, duration)) == []
+        assert run.report["verdicts"]["first_contact"]["passed"] is False  # 15.7 s
+
+
+def test_tnet_graph_cli_prints_verdicts_and_bad_input_exits_2(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "graph", "free",
+                          "--duration", "1", "--out", str(tmp_path), "--json", "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)["free"]
+    assert report["duration_s"] == 1.0 and report["control_ticks"] == 11
+    assert (tmp_path / "free" / "commands.csv").exists()
+    assert (tmp_path / "free" / "logs" / "physics.log").exists()
+    bad = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "graph", "double",
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "capture scenarios" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_a_node_with_a_bad_scenario_says_why_and_exits_2(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "controllers.nodes.pd_tension_node",
+                          "--ros-args", "-p", "scenario:=no_such_scenario"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "no_such_scenario" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_domain_leases_are_exclusive():
+    a = DomainLease()
+    try:
+        b = DomainLease()
+        try:
+            assert a.domain_id != b.domain_id
+        finally:
+            b.release()
+        with pytest.raises(RuntimeError, match="in use"):
+            DomainLease(a.domain_id)
+    finally:
+        a.release()
+
+
+# ----------------------------------------------------------------------------- packaging
+def test_colcon_build_installs_every_node_and_the_ament_index(tmp_path):
+    colcon = shutil.which("colcon", path=os.path.dirname(sys.executable))
+    assert colcon, "colcon (colcon-common-extensions) is in requirements.txt"
+    src = tmp_path / "src" / "tethered_net_sim"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "out", "build", "install", "log", "__pycache__", "*.egg-info",
+        "bags"))
+    out = subprocess.run([colcon, "build", "--base-paths", "src"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    prefix = tmp_path / "install" / "tethered_net_sim"
+    for exe in NODE_EXECUTABLES:
+        assert (prefix / "lib" / "tethered_net_sim" / exe).is_file(), exe
+    assert (prefix / "share" / "ament_index" / "resource_index" / "packages"
+            / "tethered_net_sim").is_file()
+    assert (prefix / "share" / "tethered_net_sim" / "package.xml").is_file()
+    for name in CAPTURE_SCENARIOS:
+        assert (prefix / "share" / "tethered_net_sim" / "launch" / f"{name}.launch.py").is_file()
+
+
+def test_setup_py_entry_points_are_the_node_mains():
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    text = ast.unparse(tree)
+    for exe in NODE_EXECUTABLES:
+        assert f"'{exe} = " in text or f'"{exe} = ' in text, exe
+
+
+def test_launch_files_start_the_graph_of_their_scenario(monkeypatch):
+    """`launch`/`launch_ros` are not on PyPI: stand-ins record what the launch files ask
+    for, which must be the same nodes `tnet graph` starts."""
+    import types
+
+    made = []
+
+    class Action:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+            made.append(self)
+
+    launch = types.ModuleType("launch")
+    launch.LaunchDescription = lambda actions: list(actions)
+    actions = types.ModuleType("launch.actions")
+    actions.DeclareLaunchArgument = Action
+    subs = types.ModuleType("launch.substitutions")
+    subs.LaunchConfiguration = lambda name: f"$({name})"
+    launch_ros = types.ModuleType("launch_ros")
+    ros_actions = types.ModuleType("launch_ros.actions")
+    ros_actions.Node = Action
+    for name, mod in {"launch": launch, "launch.actions": actions,
+                      "launch.substitutions": subs, "launch_ros": launch_ros,
+                      "launch_ros.actions": ros_actions}.items():
+        monkeypatch.setitem(sys.modules, name, mod)
+    from tethered_net_sim.launch_graph import EXECUTABLES
+
+    for name in CAPTURE_SCENARIOS:
+        made.clear()
+        code = (ROOT / "launch" / f"{name}.launch.py").read_text()
+        namespace: dict = {}
+        exec(compile(code, f"{name}.launch.py", "exec"), namespace)
+        description = namespace["generate_launch_description"]()
+        nodes = [a for a in description if "executable" in a.kwargs]
+        wanted = [EXECUTABLES[module] for _, module in graph_nodes(load_scenario(name))]
+        assert [n.kwargs["executable"] for n in nodes] == wanted
+        assert all(n.kwargs["parameters"][0]["use_sim_time"] is True for n in nodes)
