@@ -16,6 +16,7 @@ setup(
         (f"share/{PACKAGE}/scenarios", glob(f"{PACKAGE}/scenarios/*.yaml")),
         (f"share/{PACKAGE}/targets", glob(f"{PACKAGE}/targets/*.urdf")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

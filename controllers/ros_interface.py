@@ -56,7 +56,11 @@ MEASUREMENT_TOPICS = (TOPIC_WINCH_STATE, TOPIC_TETHER_STATE, TOPIC_CHASER_ODOM,
 QOS_RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
-# clock and markers: only the newest matters
+# clock: the newest matters, but a reader a few samples behind still gets each one
+QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+# markers: only the newest matters
 QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)

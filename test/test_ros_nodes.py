@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -28,6 +29,8 @@ from tethered_net_sim.capture import run_capture
 from tethered_net_sim.graph import DomainLease
 from tethered_net_sim.physics_node import PhysicsNode
 from tethered_net_sim.scenario import load_scenario, scenario_to_dict
+
+ROOT_CONFIG = Path(__file__).resolve().parents[1] / "config"
 
 EXPECTED_TOPICS = {
     "/clock": "rosgraph_msgs/msg/Clock",
@@ -245,3 +248,51 @@ def test_station_keeping_through_the_service_equals_headless(ros, tmp_path):
     assert sorted(result.events) == sorted(reference.events)
     assert result.commands == reference.commands
     assert result.final_state_digest == reference.final_state_digest
+
+
+def test_gains_come_from_a_params_file(tmp_path):
+    path = tmp_path / "gains.yaml"
+    path.write_text("pd_tension_controller:\n  ros__parameters:\n    scenario: pd\n"
+                    "    kp_rad_s_per_n: -0.75\n    max_spool_in_m_s: 1.5\n")
+    lease = DomainLease()
+    rclpy.init(args=["--ros-args", "--params-file", str(path)], domain_id=lease.domain_id)
+    node = None
+    try:
+        node = PDTensionNode()
+        cfg = node.law._config
+        assert (cfg.kp_rad_s_per_n, cfg.limits.max_spool_in_m_s) == (-0.75, 1.5)
+        assert cfg.kd_rad_per_n == 0.02                  # not in the file: the scenario's
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.shutdown()
+        lease.release()
+
+
+def test_the_shipped_params_file_loads_into_every_controller():
+    path = ROOT_CONFIG / "controllers.params.yaml"
+    lease = DomainLease()
+    rclpy.init(args=["--ros-args", "--params-file", str(path)], domain_id=lease.domain_id)
+    nodes = []
+    try:
+        for cls in (OpenLoopNode, PDTensionNode, GainScheduledNode, StationKeepingNode):
+            nodes.append(cls())
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.shutdown()
+        lease.release()
+    assert len(nodes) == 4
+
+
+def test_free_running_applies_the_newest_command(ros):
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=1.0, lockstep=False,
+                                       marker_period_s=0.0)))
+    add(OpenLoopNode(**params(scenario="open_loop")))
+    physics.wait_for_controllers(executor)
+    result = physics.run_to_end(executor)
+    assert physics.run.sim.step_count == 1000
+    # commands arrive a tick or so late, but they are the law's
+    assert {c.phase for _, c, _ in result.commands} <= {"initial", "free_deployment"}
+    assert result.commands[-1][1].phase == "free_deployment"

@@ -33,7 +33,8 @@ from visualization_msgs.msg import MarkerArray
 
 from controllers import SpoolLimits, WinchCommand
 from controllers.ros_interface import (
-    FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, MEASUREMENT_TOPICS, QOS_LATCHED, QOS_LATEST,
+    FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, MEASUREMENT_TOPICS, QOS_CLOCK, QOS_LATCHED,
+    QOS_LATEST,
     QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
     TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS, TOPIC_MARKERS,
     TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
@@ -124,7 +125,7 @@ class PhysicsNode(Node):
             self._roles["keeper"] = _Role("station keeping", self.run.keep_every)
 
         self._pubs = {
-            TOPIC_CLOCK: self.create_publisher(Clock, TOPIC_CLOCK, QOS_LATEST),
+            TOPIC_CLOCK: self.create_publisher(Clock, TOPIC_CLOCK, QOS_CLOCK),
             TOPIC_WINCH_STATE: self.create_publisher(JointState, TOPIC_WINCH_STATE,
                                                      QOS_RELIABLE),
             TOPIC_TETHER_STATE: self.create_publisher(JointState, TOPIC_TETHER_STATE,
