@@ -16,8 +16,9 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from controllers import Measurement, WinchCommand
-from controllers.ros_interface import (CommandError, MeasurementAssembler, command_message,
-                                       measurement_messages, parse_command, rotate)
+from tethered_net_sim.ros_interface import (CommandError, MeasurementAssembler,
+                                            command_message, measurement_messages,
+                                            parse_command, rotate)
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_io import write_capture_outputs
 from tethered_net_sim.graph import DomainLease, compare_runs, graph_nodes, run_graph

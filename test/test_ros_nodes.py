@@ -24,7 +24,7 @@ from controllers.nodes.gain_scheduled_node import GainScheduledNode
 from controllers.nodes.open_loop_node import OpenLoopNode
 from controllers.nodes.pd_tension_node import PDTensionNode
 from controllers.nodes.station_keeping_node import StationKeepingNode
-from controllers.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns
+from tethered_net_sim.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.graph import DomainLease
 from tethered_net_sim.physics_node import PhysicsNode

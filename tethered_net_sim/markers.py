@@ -12,7 +12,7 @@ from geometry_msgs.msg import Point, Pose
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from controllers.ros_interface import FRAME_WORLD, ns_to_stamp
+from .ros_interface import FRAME_WORLD, ns_to_stamp
 
 from .rigid_world import _quat_from_matrix
 from .simulation import Simulation

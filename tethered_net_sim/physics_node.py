@@ -32,17 +32,16 @@ from std_srvs.srv import SetBool
 from visualization_msgs.msg import MarkerArray
 
 from controllers import SpoolLimits, WinchCommand
-from controllers.ros_interface import (
+
+from .capture import CaptureResult, CaptureRun
+from .ros_interface import (
     FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, MEASUREMENT_TOPICS, QOS_CLOCK, QOS_LATCHED,
-    QOS_LATEST,
-    QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
+    QOS_LATEST, QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
     TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS, TOPIC_MARKERS,
     TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
     TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
     measurement_messages, ns_to_stamp, parse_command, parse_law_status, rotate, stamp_to_ns,
     status_message, status_values)
-
-from .capture import CaptureResult, CaptureRun
 from .scenario import ScenarioError, load_scenario
 from .target_model import TargetModelError
 

@@ -26,10 +26,10 @@ from sensor_msgs.msg import JointState
 
 from .. import make_law
 from ..config import ControllerConfigError
-from ..ros_interface import (MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_CHASER_ACCEL,
-                             TOPIC_CHASER_ODOM, TOPIC_LAW_STATUS, TOPIC_TETHER_STATE,
-                             TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, MeasurementAssembler,
-                             command_message, law_status_values, period_ns, status_message)
+from tethered_net_sim.ros_interface import (
+    MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM, TOPIC_LAW_STATUS,
+    TOPIC_TETHER_STATE, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, MeasurementAssembler,
+    command_message, law_status_values, period_ns, status_message)
 
 _MSG_TYPES = {TOPIC_WINCH_STATE: JointState, TOPIC_TETHER_STATE: JointState,
               TOPIC_CHASER_ODOM: Odometry, TOPIC_CHASER_ACCEL: AccelStamped}

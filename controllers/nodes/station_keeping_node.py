@@ -17,8 +17,8 @@ from std_srvs.srv import SetBool
 
 from .. import make_station_keeping
 from ..config import ControllerConfigError
-from ..ros_interface import (QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_KEEPER_STATUS,
-                             period_ns, status_message)
+from tethered_net_sim.ros_interface import (QOS_RELIABLE, SERVICE_STATION_KEEPING,
+                                            TOPIC_KEEPER_STATUS, period_ns, status_message)
 from .law_node import MeasurementNode, StartupError, load_scenario_param, run_node
 
 

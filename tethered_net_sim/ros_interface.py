@@ -24,7 +24,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .interface import Measurement, WinchCommand
+from controllers.interface import Measurement, WinchCommand
 
 WINCH_JOINT = "winch"
 FRAME_WORLD = "world"
