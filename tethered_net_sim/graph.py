@@ -25,6 +25,7 @@ from pathlib import Path
 
 import yaml
 
+from .ros_interface import TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS, TOPIC_WINCH_COMMAND
 from .scenario import Scenario, scenario_to_dict
 
 PHYSICS_MODULE = "tethered_net_sim.physics_node"
@@ -35,6 +36,7 @@ LAW_MODULES = {
     "gain_scheduled": "controllers.nodes.gain_scheduled_node",
 }
 KEEPER_MODULE = "controllers.nodes.station_keeping_node"
+RECORDER_MODULE = "tethered_net_sim.recorder_node"
 DOMAIN_IDS = range(1, 101)     # 0 is everyone's default; ids above ~101 clash with ports
 STOP_GRACE_S = 10.0
 
@@ -43,13 +45,22 @@ class GraphError(RuntimeError):
     """The graph could not run to the end; the text says which node and why."""
 
 
-def graph_nodes(scenario: Scenario) -> list[tuple[str, str]]:
+def graph_nodes(scenario: Scenario, record: bool = False) -> list[tuple[str, str]]:
     """(label, module) of every node the scenario's graph runs, physics last."""
-    nodes = [("winch_law", LAW_MODULES[scenario.control.law])]
+    nodes = [("recorder", RECORDER_MODULE)] if record else []
+    nodes.append(("winch_law", LAW_MODULES[scenario.control.law]))
     if scenario.control.station_keeping is not None:
         nodes.append(("station_keeping", KEEPER_MODULE))
     nodes.append(("physics", PHYSICS_MODULE))
     return nodes
+
+
+def controller_topics(scenario: Scenario) -> list[str]:
+    """The topics the scenario's controller nodes publish."""
+    topics = [TOPIC_WINCH_COMMAND, TOPIC_LAW_STATUS]
+    if scenario.control.station_keeping is not None:
+        topics.append(TOPIC_KEEPER_STATUS)
+    return topics
 
 
 class DomainLease:
@@ -86,6 +97,7 @@ class GraphRun:
     domain_id: int
     out_dir: Path
     exit_codes: dict[str, int | None] = field(default_factory=dict)
+    bag_path: Path | None = None
 
 
 def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S) -> None:
@@ -110,8 +122,12 @@ def _log_tail(path: Path, lines: int = 15) -> str:
 def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = None,
               domain_id: int | None = None, lockstep: bool = True,
               real_time_factor: float = 0.0, plots: bool = False,
-              physics_params: dict | None = None, progress=None) -> GraphRun:
-    """Run the scenario's graph to the end; raises `GraphError` if a node fails."""
+              physics_params: dict | None = None, progress=None,
+              bag_path: Path | None = None) -> GraphRun:
+    """Run the scenario's graph to the end; raises `GraphError` if a node fails.
+
+    With ``bag_path`` a recorder node writes everything the graph publishes there.
+    """
     out_dir = Path(out_dir).absolute()
     logs = out_dir / "logs"
     logs.mkdir(parents=True, exist_ok=True)
@@ -130,14 +146,27 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
                **(physics_params or {})}
     if duration_s is not None:
         physics["duration_s"] = float(duration_s)
+    record = bag_path is not None
+    recorder = {}
+    if record:
+        bag_path = Path(bag_path).absolute()
+        physics["recorders"] = 1
+        recorder = {**params, "output": str(bag_path),
+                    "wait_for_publishers": controller_topics(scenario)}
+    node_params = {"physics": physics, "recorder": recorder}
     procs: dict[str, subprocess.Popen] = {}
     files = []
     wall0 = time.perf_counter()
     try:
-        for label, module in graph_nodes(scenario):
+        for label, module in graph_nodes(scenario, record):
             args = [sys.executable, "-m", module, "--ros-args"]
-            for key, value in (physics if label == "physics" else params).items():
-                text = ("true" if value else "false") if isinstance(value, bool) else value
+            for key, value in node_params.get(label, params).items():
+                if isinstance(value, bool):
+                    text = "true" if value else "false"
+                elif isinstance(value, list):
+                    text = "[" + ",".join(f"'{v}'" for v in value) + "]"
+                else:
+                    text = value
                 args += ["-p", f"{key}:={text}"]
             log = open(logs / f"{label}.log", "w")
             files.append(log)
@@ -166,9 +195,13 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
     if not report_path.exists():
         raise GraphError(f"physics node wrote no {report_path}:\n"
                          + _log_tail(logs / "physics.log"))
+    if record and procs["recorder"].returncode != 0:
+        raise GraphError(f"recorder exited with {procs['recorder'].returncode}:\n"
+                         + _log_tail(logs / "recorder.log"))
     return GraphRun(report=json.loads(report_path.read_text()), wall_time_s=wall,
                     domain_id=lease.domain_id, out_dir=out_dir,
-                    exit_codes={k: p.returncode for k, p in procs.items()})
+                    exit_codes={k: p.returncode for k, p in procs.items()},
+                    bag_path=bag_path)
 
 
 def compare_runs(a_dir: Path, b_dir: Path) -> list[str]:

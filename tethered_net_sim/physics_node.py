@@ -15,6 +15,7 @@ until that controller answers again.
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from pathlib import Path
@@ -24,6 +25,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -101,6 +103,9 @@ class PhysicsNode(Node):
                             "commands.csv at the end; empty: none", read_only=True)
         self.plots = p("plots", False, "also write the capture PNGs to output_dir",
                        read_only=True)
+        self.recorders = p("recorders", 0, "subscribers besides the controllers (a recorder) "
+                           "that must be matched on every topic before the first step",
+                           read_only=True)
         try:
             scenario = load_scenario(scenario_name)
             self.run = CaptureRun(scenario, duration_s=duration or None)
@@ -164,10 +169,16 @@ class PhysicsNode(Node):
         self.create_service(SetBool, SERVICE_STATION_KEEPING, self._on_station_keeping)
         self.result: CaptureResult | None = None
         self.rejected_commands = 0
+        self.published: dict[str, int] = {}      # messages sent, per topic
+        self.tick_resends = 0
         self.add_on_set_parameters_callback(self._on_set)
         self.get_logger().info(
             f"scenario {scenario.name!r}: {self.run.duration_s} s of sim time in steps of "
             f"{sim.dt_s} s, {'lockstep' if self.lockstep else 'free-running'}")
+
+    def _publish(self, topic: str, msg) -> None:
+        self._pubs[topic].publish(msg)
+        self.published[topic] = self.published.get(topic, 0) + 1
 
     def _declare(self, name, default, description, ranges=None, read_only=False):
         desc = ParameterDescriptor(description=description, read_only=read_only)
@@ -234,11 +245,11 @@ class PhysicsNode(Node):
         msgs = measurement_messages(m, ns, q, tuple(float(v) for v in
                                                     rigid.angular_velocity_rad_s))
         for topic, msg in zip(MEASUREMENT_TOPICS, msgs):
-            self._pubs[topic].publish(msg)
+            self._publish(topic, msg)
         pose = PoseStamped()
         pose.header = msgs[2].header
         pose.pose = msgs[2].pose.pose
-        self._pubs[TOPIC_CHASER_POSE].publish(pose)
+        self._publish(TOPIC_CHASER_POSE, pose)
         if TOPIC_TF in self._pubs:
             self._publish_tf(ns, msgs[2])
 
@@ -259,14 +270,14 @@ class PhysicsNode(Node):
             float(v) for v in rigid.target_position_m)
         t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w = (
             float(v) for v in rigid.target_orientation_xyzw)
-        self._pubs[TOPIC_TF].publish(TFMessage(transforms=[chaser, target]))
+        self._publish(TOPIC_TF, TFMessage(transforms=[chaser, target]))
 
     def _publish_clock(self, ns: int) -> None:
-        self._pubs[TOPIC_CLOCK].publish(Clock(clock=ns_to_stamp(ns)))
+        self._publish(TOPIC_CLOCK, Clock(clock=ns_to_stamp(ns)))
 
     def _publish_truth(self, ns: int) -> None:
         row = self.run.last_sample()
-        self._pubs[TOPIC_TRUTH_METRICS].publish(status_message(
+        self._publish(TOPIC_TRUTH_METRICS, status_message(
             ns, "capture", "truth", "ground truth: no sensor gives these", row))
         rigid = self.run.sim.rigid
         odom = Odometry()
@@ -285,7 +296,7 @@ class PhysicsNode(Node):
         ang.x, ang.y, ang.z = rotate(q, tuple(float(v) for v in
                                               rigid.target_angular_velocity_rad_s),
                                      inverse=True)
-        self._pubs[TOPIC_TRUTH_TARGET_ODOM].publish(odom)
+        self._publish(TOPIC_TRUTH_TARGET_ODOM, odom)
 
     def _publish_verdicts(self, result: CaptureResult) -> None:
         arr = DiagnosticArray()
@@ -297,19 +308,20 @@ class PhysicsNode(Node):
             arr.status.append(status_message(0, f"capture/{name}", "truth",
                                              "yes" if passed else "no", values,
                                              level).status[0])
-        self._pubs[TOPIC_TRUTH_VERDICTS].publish(arr)
+        self._publish(TOPIC_TRUTH_VERDICTS, arr)
 
     # ------------------------------------------------------------------ the loop
     def wait_for_controllers(self, executor) -> bool:
         """Wait (wall time) until the controllers are matched on every topic of the tick."""
-        needs = [(self._pubs[t], 1) for t in MEASUREMENT_TOPICS]
+        n_roles = len(self._roles)
+        needs = [(pub, self.recorders + (n_roles if topic in MEASUREMENT_TOPICS else 0))
+                 for topic, pub in self._pubs.items()]
         wants = [self._law_status_sub]
         if "keeper" in self._roles:
             wants.append(self._keeper_status_sub)
         deadline = time.monotonic() + self.startup_timeout_s
-        n_roles = len(self._roles)
         while self.context.ok():
-            ready = (all(pub.get_subscription_count() >= n_roles for pub, _ in needs)
+            ready = (all(pub.get_subscription_count() >= n for pub, n in needs)
                      and all(sub.get_publisher_count() >= 1 for sub in wants))
             if ready:
                 return True
@@ -348,7 +360,7 @@ class PhysicsNode(Node):
             if run.record_outputs():
                 self._publish_truth(ns)
             if self._markers is not None and k % every["marker"] == 0:
-                self._pubs[TOPIC_MARKERS].publish(self._markers.build(ns))
+                self._publish(TOPIC_MARKERS, self._markers.build(ns))
             if self.real_time_factor > 0.0 and k % every["sensor"] == 0:
                 ahead = wall0 + sim.time_s / self.real_time_factor - time.monotonic()
                 if ahead > 0.0:
@@ -360,10 +372,15 @@ class PhysicsNode(Node):
         self.result = run.result()
         self._publish_verdicts(self.result)
         self._publish_clock(sim.time_ns)
+        # nothing sent may be lost when the process ends: wait for the readers' acks
+        for pub in self._pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=5.0))
         if self.output_dir:
             from .capture_io import write_capture_outputs
 
             write_capture_outputs(self.result, Path(self.output_dir), plots=self.plots)
+            (Path(self.output_dir) / "published.json").write_text(json.dumps(
+                {"topics": self.published, "tick_resends": self.tick_resends}, indent=2) + "\n")
         v = self.result.verdicts.to_dict()
         self.get_logger().info("done: " + ", ".join(
             f"{k} {'yes' if d.get('passed') else 'no'}" for k, d in v.items()))
@@ -402,6 +419,7 @@ class PhysicsNode(Node):
                 break
             if now > resend:  # a sample lost at startup: send the tick again
                 self._publish_sensors(ns)
+                self.tick_resends += 1
                 resend = now + RESEND_S
             executor.spin_once(timeout_sec=min(0.05, max(0.0, resend - now)))
 

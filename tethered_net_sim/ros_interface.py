@@ -47,6 +47,47 @@ TOPIC_TRUTH_TARGET_ODOM = "/truth/target/odom"
 TOPIC_MARKERS = "/net/markers"
 TOPIC_TF = "/tf"
 
+# every topic of the graph with its type: what the recorder records by default
+GRAPH_TOPICS = {
+    TOPIC_CLOCK: "rosgraph_msgs/msg/Clock",
+    TOPIC_WINCH_STATE: "sensor_msgs/msg/JointState",
+    TOPIC_TETHER_STATE: "sensor_msgs/msg/JointState",
+    TOPIC_CHASER_ODOM: "nav_msgs/msg/Odometry",
+    TOPIC_CHASER_POSE: "geometry_msgs/msg/PoseStamped",
+    TOPIC_CHASER_ACCEL: "geometry_msgs/msg/AccelStamped",
+    TOPIC_WINCH_COMMAND: "sensor_msgs/msg/JointState",
+    TOPIC_LAW_STATUS: "diagnostic_msgs/msg/DiagnosticArray",
+    TOPIC_KEEPER_STATUS: "diagnostic_msgs/msg/DiagnosticArray",
+    TOPIC_TRUTH_METRICS: "diagnostic_msgs/msg/DiagnosticArray",
+    TOPIC_TRUTH_VERDICTS: "diagnostic_msgs/msg/DiagnosticArray",
+    TOPIC_TRUTH_TARGET_ODOM: "nav_msgs/msg/Odometry",
+    TOPIC_MARKERS: "visualization_msgs/msg/MarkerArray",
+}
+
+
+def message_class(type_name: str):
+    """``sensor_msgs/msg/JointState`` -> the installed message class."""
+    import importlib
+
+    parts = type_name.split("/")
+    if len(parts) != 3 or parts[1] != "msg":
+        raise ValueError(f"not a message type name: {type_name!r}")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
+    except (ImportError, AttributeError):
+        raise ValueError(f"message type {type_name} is not installed") from None
+
+
+def stamp_ns_of_cdr(data: bytes) -> int:
+    """The stamp of a CDR message whose first field is a Header or a Time (sec int32,
+    nanosec uint32 after the 4-byte encapsulation header), read without decoding it."""
+    little = data[1] == 1
+    order = "little" if little else "big"
+    sec = int.from_bytes(data[4:8], order, signed=True)
+    nanosec = int.from_bytes(data[8:12], order)
+    return sec * 1_000_000_000 + nanosec
+
+
 # every measurement a law needs, in the order the physics node publishes them
 MEASUREMENT_TOPICS = (TOPIC_WINCH_STATE, TOPIC_TETHER_STATE, TOPIC_CHASER_ODOM,
                       TOPIC_CHASER_ACCEL)
