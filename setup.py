@@ -17,6 +17,7 @@ setup(
         (f"share/{PACKAGE}/targets", glob(f"{PACKAGE}/targets/*.urdf")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/foxglove", glob("foxglove/*.json")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -33,6 +34,8 @@ setup(
             "pd_tension_controller = controllers.nodes.pd_tension_node:main",
             "gain_scheduled_controller = controllers.nodes.gain_scheduled_node:main",
             "station_keeping_controller = controllers.nodes.station_keeping_node:main",
+            "recorder_node = tethered_net_sim.recorder_node:main",
+            "player_node = tethered_net_sim.player_node:main",
         ],
     },
 )

@@ -193,15 +193,24 @@ def cmd_graph(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"{scenario.name}: starting the graph (logs in {run_dir}/logs/)",
                   file=sys.stderr)
+        bag = None
+        if not args.no_record:
+            from .recorder_node import default_bag_path
+
+            bag = Path(args.bag) if args.bag and len(scenarios) == 1 else (
+                Path(args.bag) / f"{scenario.name}.mcap" if args.bag
+                else default_bag_path(scenario.name))
         try:
             run = run_graph(scenario, run_dir, domain_id=args.domain_id,
                             lockstep=not args.free_running,
-                            real_time_factor=args.real_time_factor, plots=args.plots)
+                            real_time_factor=args.real_time_factor, plots=args.plots,
+                            bag_path=bag)
         except GraphError as exc:
             print(f"tnet: error: {scenario.name}: {exc}", file=sys.stderr)
             return 1
         report = {**run.report, "graph_wall_time_s": run.wall_time_s,
-                  "ros_domain_id": run.domain_id}
+                  "ros_domain_id": run.domain_id,
+                  "bag": None if run.bag_path is None else str(run.bag_path)}
         if args.check_headless:
             from .capture import run_capture
             from .capture_io import write_capture_outputs
@@ -218,6 +227,8 @@ def cmd_graph(args: argparse.Namespace) -> int:
             print(format_capture(report))
             print(f"  graph wall time {run.wall_time_s:.1f} s on ROS_DOMAIN_ID "
                   f"{run.domain_id}; outputs in {run_dir}/")
+            if run.bag_path is not None:
+                print(f"  recorded to {run.bag_path} ({run.bag_path.stat().st_size / 1e6:.1f} MB)")
             if args.check_headless:
                 print("  headless run: " + ("identical (commands and final state)" if not
                                              report["differences"] else
@@ -225,6 +236,83 @@ def cmd_graph(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     return status
+
+
+def _bag_error(err) -> int:
+    print(f"tnet: error: {err}", file=sys.stderr)
+    return 2
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .bag_reader import BagError
+    from .bag_report import bag_report
+
+    out = Path(args.out) if args.out else Path("out/report") / Path(args.bag).stem
+    try:
+        summary = bag_report(args.bag, out, plots=not args.no_plots)
+    except BagError as err:
+        return _bag_error(err)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print((out / "summary.md").read_text())
+        print(f"report in {out}/")
+    return 0
+
+
+def cmd_replay_check(args: argparse.Namespace) -> int:
+    from .bag_reader import BagError
+    from .replay_check import replay_check
+
+    params = {}
+    for text in args.set:
+        key, sep, value = text.partition("=")
+        try:
+            params[key.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            return _bag_error(f"--set {text!r}: expected NAME=NUMBER (a parameter of the "
+                              "controller node, e.g. kp_rad_s_per_n=-1.5)")
+    try:
+        report = replay_check(args.bag, params)
+    except BagError as err:
+        return _bag_error(err)
+    print(report.text())
+    return 0 if report.passed else 1
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    from .player_node import main as play
+
+    ros_args = ["--ros-args", "-p", f"bag:={Path(args.bag).absolute()}",
+                "-p", f"rate:={float(args.rate)}", "-p", f"start_offset_s:={float(args.start)}",
+                "-p", f"loop:={'true' if args.loop else 'false'}",
+                "-p", f"clock:={'false' if args.no_clock else 'true'}"]
+    if args.topics:
+        ros_args += ["-p", "topics:=[" + ",".join(f"'{t}'" for t in args.topics) + "]"]
+    return play(ros_args)
+
+
+def cmd_bag_info(args: argparse.Namespace) -> int:
+    from .bag_reader import BagError, open_bag
+
+    try:
+        bag = open_bag(args.bag)
+    except BagError as err:
+        return _bag_error(err)
+    size = Path(args.bag).stat().st_size
+    print(f"{bag.path}: profile {bag.profile!r}, {size / 1e6:.2f} MB, "
+          f"{'complete' if bag.complete else 'NOT closed properly'}")
+    if bag.note:
+        print(f"  {bag.note}")
+    meta = bag.metadata.get("tethered_net_sim", {})
+    if meta:
+        print(f"  scenario {meta.get('scenario')!r}, recorded by tethered_net_sim "
+              f"{meta.get('version')}")
+    for topic, kind in sorted(bag.topics.items()):
+        print(f"  {topic:<36} {kind:<40} {bag.counts.get(topic, 0):>7}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -281,9 +369,43 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also run headless and compare commands and final state (exit 1 if "
                         "they differ)")
     p.add_argument("--plots", action="store_true", help="write the capture PNGs")
+    p.add_argument("--bag", default=None, metavar="PATH",
+                   help="record to this MCAP file (a folder for 'all'; default "
+                        "bags/<scenario>_<UTC stamp>.mcap)")
+    p.add_argument("--no-record", action="store_true", help="do not start the recorder")
     p.add_argument("--json", action="store_true", help="print the reports as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_graph)
+
+    p = sub.add_parser("report", help="turn a recording into verdicts, plots, CSVs and a "
+                                      "markdown summary (no re-run)")
+    p.add_argument("bag", help="MCAP recording")
+    p.add_argument("--out", default=None, help="output folder (default out/report/<bag stem>)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("replay-check", help="replay a recording's measurements into its "
+                                            "controller node and compare the commands")
+    p.add_argument("bag", help="MCAP recording")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="change a parameter of the controller node, e.g. kp_rad_s_per_n=-1")
+    p.set_defaults(func=cmd_replay_check)
+
+    p = sub.add_parser("play", help="play a recording back onto its topics, with /clock")
+    p.add_argument("bag", help="MCAP recording (any rosbag2 MCAP whose types are installed)")
+    p.add_argument("--rate", type=float, default=1.0, help="speed factor (0: as fast as "
+                                                           "possible; default 1)")
+    p.add_argument("--start", type=float, default=0.0, metavar="S",
+                   help="start this many seconds into the recording")
+    p.add_argument("--topics", nargs="+", default=[], help="only these topics")
+    p.add_argument("--loop", action="store_true", help="start again at the end")
+    p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
+    p.set_defaults(func=cmd_play)
+
+    p = sub.add_parser("bag-info", help="topics, types and message counts of a recording")
+    p.add_argument("bag", help="MCAP recording")
+    p.set_defaults(func=cmd_bag_info)
     return parser
 
 

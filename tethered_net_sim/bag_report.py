@@ -1,0 +1,234 @@
+"""A recording turned into the capture report, without running the simulation again.
+
+Everything comes out of the MCAP: the scenario (its metadata), the sampled series (the ground
+truth on ``/truth/capture/metrics``, one row per sample, exactly as ``series.csv``), the law's
+phases and gain stages (``/winch/controller_status``), the station-keeping switches
+(``/chaser/station_keeping/status``) and the first contact (``/truth/capture/verdicts``).
+The verdicts are evaluated again from those series by the same criteria code and compared with
+the ones the physics node published at the end of the run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .bag_reader import BagError, decode, open_bag
+from .capture import CaptureResult
+from .capture_criteria import evaluate_capture
+from .metrics import effective_period_s
+from .ros_interface import (TOPIC_CHASER_ODOM, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS,
+                            TOPIC_TETHER_STATE, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_VERDICTS,
+                            TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
+                            parse_command, stamp_to_ns, status_values)
+from .scenario import scenario_from_dict
+from .target_model import load_target_geometry
+
+
+def _float(text: str) -> float:
+    if text in ("true", "false"):
+        return 1.0 if text == "true" else 0.0
+    return float(text) if text else math.nan
+
+
+def _series(bag) -> dict[str, np.ndarray]:
+    rows = []
+    for m in bag.messages({TOPIC_TRUTH_METRICS}):
+        rows.append(status_values(decode(m)))
+    if not rows:
+        raise BagError(f"{bag.path}: no {TOPIC_TRUTH_METRICS} messages to report on")
+    keys = list(rows[0])
+    return {k: np.array([_float(r.get(k, "")) for r in rows]) for k in keys}
+
+
+def _events_and_first_contact(bag) -> tuple[list[tuple[float, str]], float | None, dict]:
+    events: list[tuple[float, str]] = []
+    last_phase = last_stage = None
+    hold = False
+    seen = set()
+    for m in bag.messages({TOPIC_LAW_STATUS, TOPIC_KEEPER_STATUS}):
+        msg = decode(m)
+        ns = stamp_to_ns(msg.header.stamp)
+        if (m.topic, ns) in seen:                 # a re-sent answer
+            continue
+        seen.add((m.topic, ns))
+        values = status_values(msg)
+        t = ns / 1e9
+        if m.topic == TOPIC_LAW_STATUS:
+            if values.get("phase") != last_phase:
+                events.append((t, f"phase:{values.get('phase')}"))
+                last_phase = values.get("phase")
+            stage = values.get("stage") or None
+            if stage != last_stage and stage is not None:
+                events.append((t, f"gain_stage:{stage}"))
+            last_stage = stage
+        else:
+            now = values.get("hold") == "true"
+            if now != hold:
+                events.append((t, "station_keeping:on" if now else "station_keeping:off"))
+                hold = now
+    recorded = {}
+    first_contact = None
+    for m in bag.messages({TOPIC_TRUTH_VERDICTS}):
+        for status in decode(m).status:
+            values = {kv.key: kv.value for kv in status.values}
+            name = status.name.split("/", 1)[-1]
+            recorded[name] = values.get("passed") == "true"
+            if name == "first_contact" and values.get("time_s"):
+                first_contact = float(values["time_s"])
+    if first_contact is not None:
+        events.append((first_contact, "first_contact"))
+    events.sort(key=lambda e: e[0])
+    return events, first_contact, recorded
+
+
+def _topic_csv(bag, topic: str, path: Path) -> Path | None:
+    rows, header = [], None
+    for m in bag.messages({topic}):
+        msg = decode(m)
+        t = stamp_to_ns(msg.header.stamp) / 1e9
+        if topic == TOPIC_WINCH_STATE:
+            header = ["time_s", "angle_rad", "rate_rad_s", "torque_n_m"]
+            rows.append([t, msg.position[0], msg.velocity[0], msg.effort[0]])
+        elif topic == TOPIC_TETHER_STATE:
+            header = ["time_s"] + [f"{n}_length_m" for n in msg.name] + \
+                [f"{n}_rate_m_s" for n in msg.name]
+            rows.append([t, *msg.position, *msg.velocity])
+        elif topic == TOPIC_CHASER_ODOM:
+            p = msg.pose.pose.position
+            header = ["time_s", "x_m", "y_m", "z_m"]
+            rows.append([t, p.x, p.y, p.z])
+        elif topic == TOPIC_WINCH_COMMAND:
+            header = ["time_s", "mode", "rate_rad_s"]
+            try:
+                c = parse_command(msg)
+                rows.append([t, c.mode, c.rate_rad_s])
+            except CommandError as err:
+                rows.append([t, f"invalid: {err}", math.nan])
+    if header is None:
+        return None
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows([[repr(v) if isinstance(v, float) else v for v in r] for r in rows])
+    return path
+
+
+def deployment_indices(series: dict, scenario) -> dict[str, float | None]:
+    """The section 3.2 quality indices that the recorded series carry."""
+    t = series["time_s"]
+    area = series["mouth_area_ratio"]
+    i = int(np.nanargmax(area))
+    centre = np.stack([series[f"net_center_{a}_m"] for a in "xyz"], axis=1)
+    travelled = np.linalg.norm(centre - centre[0], axis=1)
+    return {
+        "peak_area_ratio": float(area[i]),
+        "time_of_peak_s": float(t[i]),
+        "distance_at_peak_m": float(travelled[i]),
+        "distance_at_end_m": float(travelled[-1]),
+        "effective_period_s": effective_period_s(t, area, scenario.metrics.area_threshold),
+        "tether_length_end_m": float(series["tether_length_max_m"][-1]),
+        "tether_max_tension_n": float(np.nanmax(series["tether_max_tension_n"])),
+    }
+
+
+def _plot_deployment(series: dict, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = series["time_s"]
+    centre = np.stack([series[f"net_center_{a}_m"] for a in "xyz"], axis=1)
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    a.plot(t, series["mouth_area_ratio"])
+    a.set_ylabel("A / L^2 [-]")
+    a.grid(alpha=0.3)
+    b.plot(t, np.linalg.norm(centre - centre[0], axis=1))
+    b.set_ylabel("net centre travelled [m]")
+    b.set_xlabel("t [s]")
+    b.grid(alpha=0.3)
+    fig.suptitle("Deployment (Fig 3.2 style), from the recording")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) -> dict:
+    """Write the report of a recording to ``out_dir``; returns what summary.json holds."""
+    bag = open_bag(bag_path)
+    meta = bag.metadata.get("tethered_net_sim", {})
+    if "scenario_yaml" not in meta:
+        raise BagError(f"{bag.path}: no scenario in its metadata (not made by this recorder)")
+    scenario = scenario_from_dict(yaml.safe_load(meta["scenario_yaml"]))
+    series = _series(bag)
+    events, first_contact, recorded = _events_and_first_contact(bag)
+    geometry = load_target_geometry(scenario.target.urdf_path()) \
+        if scenario.target is not None else None
+    verdicts = evaluate_capture(series, first_contact, scenario, geometry)
+    result = CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
+                           snapshots=[], first_contact_time_s=first_contact,
+                           target_geometry=geometry)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    from .capture_io import write_series_csv
+
+    written = [write_series_csv(series, out / "series.csv")]
+    for topic, name in ((TOPIC_WINCH_STATE, "winch_joint_states.csv"),
+                        (TOPIC_TETHER_STATE, "tether_joint_states.csv"),
+                        (TOPIC_CHASER_ODOM, "chaser_odom.csv"),
+                        (TOPIC_WINCH_COMMAND, "winch_command.csv")):
+        path = _topic_csv(bag, topic, out / name)
+        if path is not None:
+            written.append(path)
+    if plots:
+        from .capture_plots import plot_capture
+
+        written.append(plot_capture(result, out / "capture.png"))
+        written.append(_plot_deployment(series, out / "deployment.png"))
+    evaluated = {k: v["passed"] for k, v in verdicts.to_dict().items()}
+    summary = {
+        "bag": str(bag.path), "complete": bag.complete, "note": bag.note,
+        "scenario": scenario.name, "version": meta.get("version"),
+        "messages": bag.counts,
+        "deployment_indices": deployment_indices(series, scenario),
+        "verdicts": verdicts.to_dict(), "figures": result.figures(),
+        "events": [[t, label] for t, label in events],
+        "recorded_verdicts": recorded,
+        "verdicts_agree_with_recorded": (evaluated == recorded) if recorded else None,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "summary.md").write_text(_markdown(summary, written))
+    return summary
+
+
+def _markdown(s: dict, written: list[Path]) -> str:
+    lines = [f"# Capture report: {s['scenario']}", "",
+             f"From `{s['bag']}` (recorded by tethered_net_sim {s['version']}), without "
+             "re-running the simulation." + ("" if s["complete"] else f" {s['note']}."), "",
+             "## Verdicts", "", "| criterion | result | evidence |", "|---|---|---|"]
+    for name, v in s["verdicts"].items():
+        mark = {True: "yes", False: "no", None: "n/a"}[v["passed"]]
+        lines.append(f"| {name} | {mark} | {v['evidence']} |")
+    agree = s["verdicts_agree_with_recorded"]
+    lines += ["", "Evaluated again from the recorded series: "
+              + {True: "the same as the verdicts the physics node published.",
+                 False: "DIFFERENT from the verdicts the physics node published.",
+                 None: "(the recording has no published verdicts to compare with)."}[agree],
+              "", "## Deployment indices", "", "| index | value |", "|---|---|"]
+    lines += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
+              for k, v in s["deployment_indices"].items()]
+    lines += ["", "## Key figures", "", "| figure | value |", "|---|---|"]
+    lines += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
+              for k, v in s["figures"].items()]
+    lines += ["", "## Events", ""] + [f"- {t:.2f} s: {label}" for t, label in s["events"]]
+    lines += ["", "## Messages", "", "| topic | messages |", "|---|---|"]
+    lines += [f"| `{k}` | {v} |" for k, v in sorted(s["messages"].items())]
+    lines += ["", "## Files", ""] + [f"- `{p.name}`" for p in written]
+    return "\n".join(lines) + "\n"
