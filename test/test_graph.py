@@ -114,12 +114,15 @@ def test_two_graphs_side_by_side_equal_their_headless_runs(tmp_path):
 
 
 def test_tnet_graph_cli_prints_verdicts_and_bad_input_exits_2(tmp_path):
+    bag = tmp_path / "free.mcap"
     out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "graph", "free",
-                          "--duration", "1", "--out", str(tmp_path), "--json", "--quiet"],
+                          "--duration", "1", "--out", str(tmp_path), "--json", "--quiet",
+                          "--bag", str(bag)],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)["free"]
     assert report["duration_s"] == 1.0 and report["control_ticks"] == 11
+    assert report["bag"] == str(bag) and bag.stat().st_size > 0      # recorded by default
     assert (tmp_path / "free" / "commands.csv").exists()
     assert (tmp_path / "free" / "logs" / "physics.log").exists()
     bad = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "graph", "double",

@@ -82,8 +82,7 @@ def open_bag(path: str | Path) -> Bag:
                       for cid, n in summary.statistics.channel_message_counts.items()}
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
         return Bag(path, header.profile, True, channels, schemas, metadata, counts)
-    except (McapError, EOFError, ValueError, KeyError, AttributeError, OSError,
-            UnicodeDecodeError) as err:
+    except Exception as err:     # any failure of a damaged file: recover what is whole
         first_error = err
     return _recover(path, first_error)
 
@@ -114,9 +113,9 @@ def _recover(path: Path, why: Exception) -> Bag:
                 topic = channels[record.channel_id][0]
                 counts[topic] = counts.get(topic, 0) + 1
         raise BagError(f"{path}: damaged MCAP ({why})")
-    except (McapError, EOFError, ValueError, KeyError, Exception) as err:
-        if isinstance(err, BagError):
-            raise
+    except BagError:
+        raise
+    except Exception as err:     # the first broken record ends what can be recovered
         if n == 0 or not channels and not counts:
             raise BagError(f"{path}: damaged or truncated MCAP with nothing readable "
                            f"({type(err).__name__}: {err})") from None
@@ -133,8 +132,8 @@ def _records(path: Path):
     stream = StreamReader(io.BytesIO(path.read_bytes()), skip_magic=False, emit_chunks=False)
     try:
         yield from stream.records
-    except (McapError, EOFError, ValueError):
-        return                                           # the cut-off end of a killed file
+    except Exception:            # the cut-off end of a killed file: what came before stands
+        return
 
 
 def _messages(bag: Bag, topics: set[str] | None) -> Iterator[BagMessage]:

@@ -78,7 +78,7 @@ def _events_and_first_contact(bag) -> tuple[list[tuple[float, str]], float | Non
         for status in decode(m).status:
             values = {kv.key: kv.value for kv in status.values}
             name = status.name.split("/", 1)[-1]
-            recorded[name] = values.get("passed") == "true"
+            recorded[name] = {"true": True, "false": False}.get(values.get("passed", ""))
             if name == "first_contact" and values.get("time_s"):
                 first_contact = float(values["time_s"])
     if first_contact is not None:

@@ -306,8 +306,8 @@ class PhysicsNode(Node):
             level = DiagnosticStatus.OK if passed else DiagnosticStatus.WARN
             values = {k: v for k, v in verdict.items()}
             arr.status.append(status_message(0, f"capture/{name}", "truth",
-                                             "yes" if passed else "no", values,
-                                             level).status[0])
+                                             {True: "yes", False: "no"}.get(passed, "n/a"),
+                                             values, level).status[0])
         self._publish(TOPIC_TRUTH_VERDICTS, arr)
 
     # ------------------------------------------------------------------ the loop

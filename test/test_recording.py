@@ -1,0 +1,297 @@
+"""Recording to MCAP, reading it with independent readers, killing the recorder, playing back,
+the replay regression check and the report from a recording."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+import yaml
+from mcap.reader import make_reader
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+
+from tethered_net_sim.bag_reader import BagError, open_bag
+from tethered_net_sim.bag_report import bag_report
+from tethered_net_sim.bag_schema import SEPARATOR, msg_file
+from tethered_net_sim.graph import DomainLease, run_graph
+from tethered_net_sim.player_node import PlayerNode
+from tethered_net_sim.replay_check import replay_check
+from tethered_net_sim.ros_interface import GRAPH_TOPICS, message_class, stamp_ns_of_cdr
+from tethered_net_sim.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+DURATION_S = 3.0
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    """A 3 s PD run recorded through the graph; PD from 1 s so that gains matter."""
+    tmp = tmp_path_factory.mktemp("rec")
+    data = scenario_to_dict(load_scenario("pd"))
+    data["simulation"]["duration_s"] = DURATION_S
+    data["control"]["pd"]["lead_in"] = [{"start_s": 0.0, "mode": "free",
+                                         "phase": "free_deployment", "closing": False}]
+    data["control"]["pd"]["pd_start_s"] = 1.0
+    data["name"] = "pd_early"
+    scenario = scenario_from_dict(data)
+    bag = tmp / "pd_early.mcap"
+    run = run_graph(scenario, tmp / "graph", bag_path=bag)
+    published = json.loads((tmp / "graph" / "published.json").read_text())
+    return run, bag, published, scenario
+
+
+def test_counts_equal_what_was_published(recording):
+    run, bag_path, published, _ = recording
+    bag = open_bag(bag_path)
+    assert bag.complete and bag.profile == "ros2"
+    assert published["tick_resends"] == 0                   # so one command per tick
+    for topic, n in published["topics"].items():
+        assert bag.counts[topic] == n, topic
+    ticks = run.report["control_ticks"]
+    assert bag.counts["/winch/joint_command"] == ticks
+    assert bag.counts["/winch/controller_status"] == ticks
+    assert set(bag.topics) == set(GRAPH_TOPICS) - {"/chaser/station_keeping/status"}
+
+
+def test_rosbags_reads_and_deserializes_every_message(recording):
+    from rosbags.highlevel import AnyReader
+
+    _, bag_path, _, _ = recording
+    counts = {}
+    with AnyReader([bag_path]) as reader:           # types built from the embedded schemas
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            assert msg is not None
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    assert counts == open_bag(bag_path).counts
+
+
+def test_mcap_ros2_decoder_decodes_every_message(recording):
+    from mcap_ros2.decoder import DecoderFactory
+
+    _, bag_path, _, _ = recording
+    counts = {}
+    with bag_path.open("rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            assert decoded is not None
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert counts == open_bag(bag_path).counts
+
+
+def test_schemas_are_the_installed_msg_text_in_rosbag2_layout(recording):
+    _, bag_path, _, _ = recording
+    bag = open_bag(bag_path)
+    for type_name, text in bag.schemas.items():
+        sections = text.split(SEPARATOR + "\n")
+        assert sections[0].rstrip("\n") == msg_file(type_name).read_text().rstrip("\n")
+        for section in sections[1:]:
+            head, _, body = section.partition("\n")
+            assert head.startswith("MSG: ")
+            assert body.rstrip("\n") == msg_file(head[5:]).read_text().rstrip("\n"), head
+    odom = bag.schemas["nav_msgs/msg/Odometry"]
+    for dep in ("std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Pose",
+                "geometry_msgs/TwistWithCovariance", "geometry_msgs/Vector3"):
+        assert f"MSG: {dep}\n" in odom
+
+
+def test_qos_metadata_parses_and_is_what_was_offered(recording):
+    _, bag_path, _, _ = recording
+    for topic, _, meta in open_bag(bag_path).channels.values():
+        profiles = yaml.safe_load(meta["offered_qos_profiles"])
+        assert len(profiles) == 1, topic                     # one publisher each
+        p = profiles[0]
+        assert p["reliability"] == "reliable"
+        assert p["durability"] == ("transient_local" if topic == "/truth/capture/verdicts"
+                                   else "volatile")
+        assert set(p["deadline"]) == {"sec", "nsec"}
+
+
+def test_metadata_explains_the_recording(recording):
+    _, bag_path, _, scenario = recording
+    meta = open_bag(bag_path).metadata["tethered_net_sim"]
+    assert meta["scenario"] == "pd_early" and meta["version"]
+    assert scenario_from_dict(yaml.safe_load(meta["scenario_yaml"])) == scenario
+
+
+def test_times_are_sim_time(recording):
+    _, bag_path, _, _ = recording
+    bag = open_bag(bag_path)
+    for m in bag.messages():
+        assert 0 <= m.publish_time_ns <= m.log_time_ns <= DURATION_S * 1e9
+        if m.topic in ("/winch/joint_states", "/chaser/odom", "/clock"):
+            assert m.publish_time_ns == stamp_ns_of_cdr(m.data)
+
+
+def test_replay_check_passes_fresh_and_fails_with_a_changed_gain(recording):
+    _, bag_path, _, _ = recording
+    same = replay_check(bag_path)
+    assert same.passed and same.ticks == 31 and same.identical == 31
+    changed = replay_check(bag_path, {"kp_rad_s_per_n": -1.0})
+    assert not changed.passed
+    assert changed.differences[0].time_s == pytest.approx(1.0)   # PD starts at 1 s
+    text = changed.text()
+    assert "DIFFERENT" in text and "kp_rad_s_per_n=-1.0" in text and "t = 1.000 s" in text
+
+
+def test_report_from_the_recording_equals_the_run(recording, tmp_path):
+    run, bag_path, _, _ = recording
+    summary = bag_report(bag_path, tmp_path / "report")
+    # the series is the physics node's own, byte for byte
+    assert ((tmp_path / "report" / "series.csv").read_bytes()
+            == (run.out_dir / "series.csv").read_bytes())
+    assert summary["verdicts_agree_with_recorded"] is True
+    assert summary["verdicts"] == run.report["verdicts"]
+    for name in ("capture.png", "deployment.png", "summary.md", "summary.json",
+                 "winch_joint_states.csv", "tether_joint_states.csv", "chaser_odom.csv",
+                 "winch_command.csv"):
+        assert (tmp_path / "report" / name).is_file(), name
+    assert "## Verdicts" in (tmp_path / "report" / "summary.md").read_text()
+    events = [label for _, label in summary["events"]]
+    assert events[:2] == ["phase:free_deployment", "phase:pd"]
+
+
+def test_player_plays_topics_from_an_offset_with_clock(recording):
+    _, bag_path, _, _ = recording
+    bag = open_bag(bag_path)
+    lease = DomainLease()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=lease.domain_id)
+    try:
+        player = PlayerNode(context=context, parameter_overrides=[
+            Parameter("bag", value=str(bag_path)), Parameter("rate", value=0.0),
+            Parameter("start_offset_s", value=1.0),
+            Parameter("topics", value=["/winch/joint_states", "/winch/joint_command"])])
+        sink = rclpy.create_node("sink", context=context)
+        got = {"/winch/joint_states": [], "/winch/joint_command": [], "/clock": []}
+        for topic in got:
+            kind = message_class(GRAPH_TOPICS[topic])
+            sink.create_subscription(kind, topic, got[topic].append, QoSProfile(depth=10000))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(sink)
+        thread = threading.Thread(target=executor.spin, daemon=True)
+        thread.start()
+        player.wait_for_subscribers(5.0)
+        time.sleep(0.5)
+        sent = player.play_once()
+        player.wait_for_acks()
+        time.sleep(0.5)
+        executor.shutdown()
+        player.destroy_node()
+        sink.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+        lease.release()
+    first = min(m.log_time_ns for m in bag.messages())
+    expected = {t: sum(1 for m in bag.messages({t}) if m.log_time_ns >= first + 1_000_000_000)
+                for t in ("/winch/joint_states", "/winch/joint_command")}
+    assert sent == sum(expected.values())
+    assert {t: len(got[t]) for t in expected} == expected
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+              for m in got["/winch/joint_states"]]
+    assert min(stamps) >= first + 1_000_000_000
+    clock = [m.clock.sec * 10**9 + m.clock.nanosec for m in got["/clock"]]
+    assert clock == sorted(clock) and clock[0] >= first + 1_000_000_000
+
+
+# ----------------------------------------------------------------------------- kill tests
+def _record_and_signal(tmp_path: Path, sig: int, n: int = 400) -> Path:
+    bag = tmp_path / f"killed_{sig}.mcap"
+    lease = DomainLease()
+    env = {**__import__("os").environ, "ROS_DOMAIN_ID": str(lease.domain_id),
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    proc = subprocess.Popen([sys.executable, "-m", "tethered_net_sim.recorder_node",
+                             "--ros-args", "-p", "topics:=['/test/js:sensor_msgs/msg/JointState']",
+                             "-p", f"output:={bag}", "-p", "flush_period_s:=0.2"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=lease.domain_id)
+    try:
+        node = rclpy.create_node("talker", context=context)
+        pub = node.create_publisher(JointState, "/test/js", QoSProfile(depth=1000))
+        end = time.monotonic() + 30.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < end:
+            time.sleep(0.05)
+        assert pub.get_subscription_count() == 1, "recorder did not subscribe"
+        for i in range(n):
+            msg = JointState(name=["winch"], position=[float(i)])
+            msg.header.stamp.sec = i
+            pub.publish(msg)
+        from rclpy.duration import Duration
+
+        assert pub.wait_for_all_acked(Duration(seconds=10.0))
+        time.sleep(1.0)                          # past the 0.2 s chunk clock: all flushed
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+        lease.release()
+        if proc.poll() is None:
+            proc.kill()
+    return bag
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_sigint_and_sigterm_finish_the_file_properly(tmp_path, sig):
+    bag = open_bag(_record_and_signal(tmp_path, sig))
+    assert bag.complete and bag.counts == {"/test/js": 400}
+    values = [stamp_ns_of_cdr(m.data) // 10**9 for m in bag.messages()]
+    assert values == list(range(400))
+
+
+def test_after_sigkill_every_flushed_chunk_is_still_readable(tmp_path):
+    path = _record_and_signal(tmp_path, signal.SIGKILL)
+    bag = open_bag(path)
+    assert not bag.complete and "not closed properly" in bag.note
+    values = [stamp_ns_of_cdr(m.data) // 10**9 for m in bag.messages()]
+    assert values == list(range(400))              # nothing flushed was lost
+
+
+# ----------------------------------------------------------------------------- bad files
+@pytest.mark.parametrize("content, reason", [
+    (b"", "not an MCAP file"),
+    (b"this is not a recording", "not an MCAP file"),
+    (b"\x89MCAP0\r\n\x01\x02", "nothing readable"),
+])
+def test_bad_files_get_a_clear_error(tmp_path, content, reason):
+    path = tmp_path / "bad.mcap"
+    path.write_bytes(content)
+    with pytest.raises(BagError, match=reason):
+        open_bag(path)
+    for verb in ("report", "replay-check", "bag-info"):
+        out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", verb, str(path)],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2 and reason in out.stderr and "Traceback" not in out.stderr
+
+
+def test_a_damaged_chunk_is_named_not_a_traceback(recording, tmp_path):
+    _, bag_path, _, _ = recording
+    data = bytearray(bag_path.read_bytes())
+    data[4000:4100] = b"x" * 100                 # inside the first chunk
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(bytes(data))
+    with pytest.raises(BagError, match="damaged"):
+        list(open_bag(path).messages())
+
+
+def test_foxglove_layout_shows_recorded_topics(recording):
+    _, bag_path, _, _ = recording
+    layout = json.loads((ROOT / "foxglove" / "tethered_net_sim.layout.json").read_text())
+    recorded = set(open_bag(bag_path).topics)
+    panels = layout["configById"]
+    assert "/net/markers" in panels["3D!scene"]["topics"] and "/net/markers" in recorded
+    paths = [p["value"] for c in panels.values() for p in c.get("paths", [])]
+    assert paths
+    for value in paths:
+        assert value.split(".", 1)[0] in recorded, value
