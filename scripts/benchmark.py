@@ -7,7 +7,8 @@ gain_scheduled_station_keeping) through `run_capture`, control law and criteria 
 With --graph, each capture scenario also runs through the ROS 2 graph (`run_graph`: physics
 and controller nodes as processes, lockstep), alternating with the headless runs so both see
 the same machine load, and the ratio of the medians is printed (whole graph wall time:
-process start-up and shut-down included).
+process start-up and shut-down included); then once more with the recorder node, to give
+the cost of recording, the file size and the per-topic message counts.
 Usage: python scripts/benchmark.py [--repeats N] [--scenarios NAME ...] [--graph]
 """
 from __future__ import annotations
@@ -41,14 +42,16 @@ def time_scenario(name: str, repeats: int) -> list[float]:
     return walls
 
 
-def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[float]]:
-    """(headless walls, graph walls, physics-node walls), runs interleaved."""
+def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[float],
+                                                 list[float], list[Path]]:
+    """(headless, graph, physics-node, graph-with-recorder walls, bags), runs interleaved."""
     from tethered_net_sim.graph import compare_runs, run_graph
     from tethered_net_sim.capture_io import write_capture_outputs
 
     _run(name, {"simulation.duration_s": 0.2})
     scenario = load_scenario(name)
-    headless, graph, physics = [], [], []
+    headless, graph, physics, recorded, bags = [], [], [], [], []
+    bag_dir = Path(tempfile.mkdtemp(prefix="tnet-bench-"))
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
             t0 = time.perf_counter()
@@ -58,10 +61,15 @@ def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[
             graph.append(run.wall_time_s)
             physics.append(run.report["wall_time_s"])
             write_capture_outputs(result, Path(tmp) / f"headless{i}", plots=False)
-            diffs = compare_runs(run.out_dir, Path(tmp) / f"headless{i}")
-            if diffs:
-                raise SystemExit(f"{name}: graph run differs from headless: {diffs}")
-    return headless, graph, physics
+            rec = run_graph(scenario, Path(tmp) / f"recorded{i}",
+                            bag_path=bag_dir / f"{name}_{i}.mcap")
+            recorded.append(rec.wall_time_s)
+            bags.append(rec.bag_path)
+            for out in (run.out_dir, rec.out_dir):
+                diffs = compare_runs(out, Path(tmp) / f"headless{i}")
+                if diffs:
+                    raise SystemExit(f"{name}: graph run differs from headless: {diffs}")
+    return headless, graph, physics, recorded, bags
 
 
 def main() -> None:
@@ -84,16 +92,26 @@ def main() -> None:
               f"{max(walls):>7.2f} {duration / med:>17.2f}", flush=True)
     if args.graph:
         print(f"\n{'scenario':<{width}} {'headless [s]':>13} {'graph [s]':>10} "
-              f"{'physics node [s]':>17} {'graph / headless':>17}   (medians; runs identical)")
+              f"{'physics node [s]':>17} {'graph / headless':>17} {'+ recorder [s]':>15} "
+              f"{'recorded / graph':>17}   (medians; all runs identical)")
         for name in args.scenarios:
             if name not in CAPTURE_SCENARIOS:
                 continue
-            headless, graph, physics = time_graph(name, args.repeats)
+            headless, graph, physics, recorded, bags = time_graph(name, args.repeats)
             h, g = statistics.median(headless), statistics.median(graph)
+            r = statistics.median(recorded)
             print(f"{name:<{width}} {h:>13.2f} {g:>10.2f} {statistics.median(physics):>17.2f} "
-                  f"{g / h:>17.3f}", flush=True)
+                  f"{g / h:>17.3f} {r:>15.2f} {r / g:>17.3f}", flush=True)
             print(f"  headless {', '.join(f'{w:.2f}' for w in headless)}; graph "
-                  f"{', '.join(f'{w:.2f}' for w in graph)}", flush=True)
+                  f"{', '.join(f'{w:.2f}' for w in graph)}; recorded "
+                  f"{', '.join(f'{w:.2f}' for w in recorded)}", flush=True)
+            from tethered_net_sim.bag_reader import open_bag
+
+            bag = open_bag(bags[-1])
+            print(f"  recording {bags[-1]}: {bags[-1].stat().st_size / 1e6:.2f} MB, "
+                  f"{sum(bag.counts.values())} messages", flush=True)
+            for topic, n in sorted(bag.counts.items()):
+                print(f"    {topic:<34} {n:>7}", flush=True)
 
 
 if __name__ == "__main__":

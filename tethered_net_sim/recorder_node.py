@@ -33,6 +33,7 @@ from .ros_interface import (GRAPH_TOPICS, TOPIC_CLOCK, TOPIC_TRUTH_VERDICTS, mes
                             stamp_ns_of_cdr)
 
 NODE_NAME = "recorder"
+DRAIN_PERIOD_S = 0.01           # wall time between takes of the queued messages
 _STAMPED_FIRST = ("std_msgs/Header", "builtin_interfaces/Time")
 
 
@@ -131,6 +132,20 @@ class RecorderNode(Node):
                 self._subscribe(topic)
         self._waiting = []
 
+    def drain(self) -> int:
+        """Take every queued message straight off the subscriptions (much cheaper than an
+        executor callback each: the recorder takes ~20,000 messages per 120 s run)."""
+        n = 0
+        for topic, sub in list(self._subs.items()):
+            with sub.handle:
+                while True:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    self._on_message(topic, taken[0])
+                    n += 1
+        return n
+
     def poll(self) -> None:
         """Housekeeping between callbacks: the start-up wait and the chunk clock."""
         if self._waiting:
@@ -175,15 +190,19 @@ def main(args=None) -> int:
             return 2
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
+        next_spin = 0.0
         while not stop:
-            executor.spin_once(timeout_sec=0.1)
+            time.sleep(DRAIN_PERIOD_S)
+            node.drain()
             node.poll()
+            if time.monotonic() >= next_spin:   # services (parameters) now and then
+                executor.spin_once(timeout_sec=0.0)
+                next_spin = time.monotonic() + 0.5
         # take what is queued already, then close the file properly
         idle_since = time.monotonic()
         while time.monotonic() - idle_since < 0.3:
-            before = sum(node.writer.counts.values())
-            executor.spin_once(timeout_sec=0.05)
-            if sum(node.writer.counts.values()) != before:
+            time.sleep(DRAIN_PERIOD_S)
+            if node.drain():
                 idle_since = time.monotonic()
         node.close()
         counts = node.writer.counts
