@@ -295,3 +295,13 @@ def test_foxglove_layout_shows_recorded_topics(recording):
     assert paths
     for value in paths:
         assert value.split(".", 1)[0] in recorded, value
+
+
+def test_tnet_play_plays_a_recording_to_the_end(recording):
+    _, bag_path, _, _ = recording
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "play", str(bag_path),
+                          "--rate", "0", "--topics", "/winch/joint_states"],
+                         capture_output=True, text=True, timeout=120)
+    n = open_bag(bag_path).counts["/winch/joint_states"]
+    assert out.returncode == 0, out.stderr
+    assert f"played {n} messages" in out.stdout + out.stderr

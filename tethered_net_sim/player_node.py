@@ -61,6 +61,7 @@ class PlayerNode(Node):
         topics = [t for t in p("topics", [""], "topics to play; empty: all") if t]
         self.loop = bool(p("loop", False, "start again at the end"))
         self.publish_clock = bool(p("clock", True, "publish /clock from the recorded time"))
+        self.wait_s = float(p("wait_s", 1.0, "[s] wall time to wait for a subscriber first"))
         if not self.bag_path:
             raise BagError("parameter 'bag' (the MCAP file to play) is required")
         self.bag: Bag = open_bag(self.bag_path)
@@ -78,7 +79,7 @@ class PlayerNode(Node):
                 self.get_logger().warning(f"{topic} skipped: {err}")
                 continue
             self._pubs[topic] = self.create_publisher(cls, topic, _offered_qos(meta))
-        self._clock = self.create_publisher(Clock, TOPIC_CLOCK, QOS_CLOCK) \
+        self._clock_pub = self.create_publisher(Clock, TOPIC_CLOCK, QOS_CLOCK) \
             if self.publish_clock else None
         self.played: dict[str, int] = {}
 
@@ -100,8 +101,8 @@ class PlayerNode(Node):
                 ahead = due - time.monotonic()
                 if ahead > 0.0:
                     time.sleep(ahead)
-            if self._clock is not None and m.log_time_ns > last_clock:
-                self._clock.publish(Clock(clock=ns_to_stamp(m.log_time_ns)))
+            if self._clock_pub is not None and m.log_time_ns > last_clock:
+                self._clock_pub.publish(Clock(clock=ns_to_stamp(m.log_time_ns)))
                 last_clock = m.log_time_ns
             self._pubs[m.topic].publish(m.data)
             self.played[m.topic] = self.played.get(m.topic, 0) + 1
@@ -128,7 +129,7 @@ def main(args=None) -> int:
         except BagError as err:
             print(f"error: {err}", file=sys.stderr)
             return 2
-        node.wait_for_subscribers(float(node.declare_parameter("wait_s", 1.0).value))
+        node.wait_for_subscribers(node.wait_s)
         while rclpy.ok():
             n = node.play_once(rclpy.ok)
             node.get_logger().info(f"played {n} messages from {Path(node.bag_path).name}")
