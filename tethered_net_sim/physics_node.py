@@ -16,17 +16,15 @@ until that controller answers again.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -36,6 +34,7 @@ from visualization_msgs.msg import MarkerArray
 from controllers import SpoolLimits, WinchCommand
 
 from .capture import CaptureResult, CaptureRun
+from .node_main import StartupError, run_node
 from .ros_interface import (
     FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, MEASUREMENT_TOPICS, QOS_CLOCK, QOS_LATCHED,
     QOS_LATEST, QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
@@ -110,7 +109,7 @@ class PhysicsNode(Node):
             scenario = load_scenario(scenario_name)
             self.run = CaptureRun(scenario, duration_s=duration or None)
         except (ScenarioError, TargetModelError, OSError) as err:
-            raise RuntimeError(f"scenario {scenario_name!r}: {err}") from None
+            raise StartupError(f"scenario {scenario_name!r}: {err}") from None
         self.scenario = scenario
         sim = self.run.sim
         dt_ns = round(sim.dt_s * 1e9)
@@ -489,25 +488,13 @@ class PhysicsNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = PhysicsNode()
-        except RuntimeError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
+    def body(node: PhysicsNode) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         node.wait_for_controllers(executor)
         node.run_to_end(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    return run_node(PhysicsNode, body, args)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ message types are installed; a topic whose type is not is skipped with a warning
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
@@ -18,12 +17,12 @@ import rclpy
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from .bag_reader import Bag, BagError, open_bag
+from .node_main import run_node
 from .ros_interface import QOS_CLOCK, TOPIC_CLOCK, message_class, ns_to_stamp
 
 NODE_NAME = "player"
@@ -121,14 +120,7 @@ class PlayerNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = PlayerNode()
-        except BagError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
+    def body(node: PlayerNode) -> None:
         node.wait_for_subscribers(node.wait_s)
         while rclpy.ok():
             n = node.play_once(rclpy.ok)
@@ -136,16 +128,8 @@ def main(args=None) -> int:
             if not node.loop:
                 break
         node.wait_for_acks()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except BagError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    return run_node(PlayerNode, body, args, errors=(BagError,))
 
 
 if __name__ == "__main__":

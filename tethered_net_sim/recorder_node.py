@@ -29,6 +29,7 @@ from rclpy.signals import SignalHandlerOptions
 from . import __version__
 from .bag_schema import qos_profiles_yaml
 from .bag_writer import BagWriter
+from .node_main import run_node
 from .ros_interface import (GRAPH_TOPICS, TOPIC_CLOCK, TOPIC_TRUTH_VERDICTS, message_class,
                             stamp_ns_of_cdr)
 
@@ -173,21 +174,12 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
 
-    def on_signal(signum, frame):
-        stop.append(signum)
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    node = None
-    try:
-        try:
-            node = RecorderNode()
-        except (ValueError, OSError) as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
+    def body(node: RecorderNode) -> None:
+        # SIGINT and SIGTERM end the loop below, not rclpy: the file is closed properly
+        signal.signal(signal.SIGINT, lambda *_: stop.append(True))
+        signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         next_spin = 0.0
@@ -208,11 +200,9 @@ def main(args=None) -> int:
         counts = node.writer.counts
         print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to "
               f"{node.path}", file=sys.stderr)
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    return run_node(RecorderNode, body, args, errors=(ValueError, OSError),
+                    signal_handler_options=SignalHandlerOptions.NO)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,9 @@ stages themselves come from the scenario (their gains replace these once they fi
 
 from __future__ import annotations
 
-from .law_node import WinchLawNode, run_node
+from tethered_net_sim.node_main import run_node
+
+from .law_node import WinchLawNode
 from .pd_tension_node import PD_TUNABLES
 
 
@@ -20,7 +22,7 @@ class GainScheduledNode(WinchLawNode):
 
 
 def main(args=None) -> int:
-    return run_node(GainScheduledNode, args)
+    return run_node(GainScheduledNode, args=args)
 
 
 if __name__ == "__main__":

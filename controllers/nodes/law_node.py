@@ -10,12 +10,9 @@ law has state, so it must not be stepped twice for one tick.
 from __future__ import annotations
 
 import dataclasses
-import sys
 from typing import Any, Callable
 
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -26,6 +23,7 @@ from sensor_msgs.msg import JointState
 
 from .. import make_law
 from ..config import ControllerConfigError
+from tethered_net_sim.node_main import StartupError
 from tethered_net_sim.ros_interface import (
     MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM, TOPIC_LAW_STATUS,
     TOPIC_TETHER_STATE, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, MeasurementAssembler,
@@ -33,10 +31,6 @@ from tethered_net_sim.ros_interface import (
 
 _MSG_TYPES = {TOPIC_WINCH_STATE: JointState, TOPIC_TETHER_STATE: JointState,
               TOPIC_CHASER_ODOM: Odometry, TOPIC_CHASER_ACCEL: AccelStamped}
-
-
-class StartupError(RuntimeError):
-    """The node cannot start (bad scenario or parameter); the text says why."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -237,26 +231,3 @@ class WinchLawNode(MeasurementNode):
         command, status = self._answer
         self._command_pub.publish(command)
         self._status_pub.publish(status)
-
-
-def run_node(factory: Callable[[], Node], args: list[str] | None = None,
-             before_spin: Callable[[Node], None] | None = None) -> int:
-    """main() of every node: start, spin, shut down cleanly on Ctrl-C or SIGTERM; a node
-    that cannot start says why on stderr and exits 2, without a traceback."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = factory()
-        if before_spin is not None:
-            before_spin(node)
-        rclpy.spin(node)
-    except StartupError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0

@@ -3,7 +3,9 @@ which is the open-loop profile with one free segment."""
 
 from __future__ import annotations
 
-from .law_node import LIMIT_TUNABLES, WinchLawNode, run_node
+from tethered_net_sim.node_main import run_node
+
+from .law_node import LIMIT_TUNABLES, WinchLawNode
 
 
 class OpenLoopNode(WinchLawNode):
@@ -17,7 +19,7 @@ class OpenLoopNode(WinchLawNode):
 
 
 def main(args=None) -> int:
-    return run_node(OpenLoopNode, args)
+    return run_node(OpenLoopNode, args=args)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from .law_node import LIMIT_TUNABLES, Tunable, WinchLawNode, run_node
+from tethered_net_sim.node_main import run_node
+
+from .law_node import LIMIT_TUNABLES, Tunable, WinchLawNode
 
 PD_TUNABLES = (
     Tunable("t_ref_n", "[N] reference tension T_ref of each tether", 0.0, 1000.0),
@@ -25,7 +27,7 @@ class PDTensionNode(WinchLawNode):
 
 
 def main(args=None) -> int:
-    return run_node(PDTensionNode, args)
+    return run_node(PDTensionNode, args=args)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from std_srvs.srv import SetBool
@@ -19,7 +20,9 @@ from .. import make_station_keeping
 from ..config import ControllerConfigError
 from tethered_net_sim.ros_interface import (QOS_RELIABLE, SERVICE_STATION_KEEPING,
                                             TOPIC_KEEPER_STATUS, period_ns, status_message)
-from .law_node import MeasurementNode, StartupError, load_scenario_param, run_node
+from tethered_net_sim.node_main import StartupError, run_node
+
+from .law_node import MeasurementNode, load_scenario_param
 
 
 class StationKeepingNode(MeasurementNode):
@@ -119,7 +122,11 @@ class StationKeepingNode(MeasurementNode):
 
 
 def main(args=None) -> int:
-    return run_node(StationKeepingNode, args, before_spin=lambda n: n.wait_for_physics())
+    def body(node: StationKeepingNode) -> None:
+        node.wait_for_physics()
+        rclpy.spin(node)
+
+    return run_node(StationKeepingNode, body, args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,44 @@
+"""main() of every node of the project: start, run, shut down cleanly.
+
+A node that cannot start (bad scenario, bad parameter, unreadable recording) says why in one
+line on stderr and exits with 2, without a traceback; Ctrl-C or SIGTERM ends it with 0 after
+its ``destroy_node``.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+
+class StartupError(RuntimeError):
+    """The node cannot start; the text says why."""
+
+
+def spin(node: Node) -> None:
+    rclpy.spin(node)
+
+
+def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = spin,
+             args: list[str] | None = None,
+             errors: tuple[type[BaseException], ...] = (StartupError,),
+             **init_kwargs) -> int:
+    """``factory()`` makes the node, ``body(node)`` runs it; ``errors`` end it with exit 2."""
+    rclpy.init(args=args, **init_kwargs)
+    node = None
+    try:
+        node = factory()
+        return body(node) or 0
+    except errors as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
