@@ -218,3 +218,30 @@ def test_launch_files_start_the_graph_of_their_scenario(monkeypatch):
         wanted = [EXECUTABLES[module] for _, module in graph_nodes(load_scenario(name))]
         assert [n.kwargs["executable"] for n in nodes] == wanted
         assert all(n.kwargs["parameters"][0]["use_sim_time"] is True for n in nodes)
+
+
+def test_ctrl_c_stops_every_node_of_the_graph(tmp_path):
+    """SIGINT to `tnet graph` (what Ctrl-C sends) is passed on to every node; none is left."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "tethered_net_sim.cli", "graph", "pd",
+                             "--out", str(tmp_path), "--bag", str(tmp_path / "pd.mcap"),
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    physics_log = tmp_path / "pd" / "logs" / "physics.log"
+    end = time.monotonic() + 120.0
+    while time.monotonic() < end and "lockstep" not in (
+            physics_log.read_text() if physics_log.exists() else ""):
+        time.sleep(0.2)
+    assert "lockstep" in physics_log.read_text(), "the physics node did not start"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err
+    left = subprocess.run(["pgrep", "-f", str(tmp_path / "pd" / "scenario.yaml")],
+                          capture_output=True, text=True)
+    assert left.stdout.strip() == "", "nodes left running"
+    from tethered_net_sim.bag_reader import open_bag
+
+    assert open_bag(tmp_path / "pd.mcap").complete     # the recorder closed its file
