@@ -296,3 +296,35 @@ def test_free_running_applies_the_newest_command(ros):
     # commands arrive a tick or so late, but they are the law's
     assert {c.phase for _, c, _ in result.commands} <= {"initial", "free_deployment"}
     assert result.commands[-1][1].phase == "free_deployment"
+
+
+def test_a_lost_controller_rejoins_the_lockstep_when_it_answers_again(ros):
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=2.0,
+                                       controller_timeout_s=0.3, startup_timeout_s=0.0,
+                                       marker_period_s=0.0)))
+    law = OpenLoopNode(**params(scenario="open_loop"))
+    late = {"ticks": 0}
+    tick = law.on_tick
+
+    def on_tick(ns, m):                 # the first answer comes 1 s late, then on time
+        if late["ticks"] == 0:
+            time.sleep(1.0)
+        late["ticks"] += 1
+        tick(ns, m)
+
+    law.on_tick = on_tick
+    law_executor = SingleThreadedExecutor()
+    law_executor.add_node(law)
+    thread = threading.Thread(target=law_executor.spin, daemon=True)
+    thread.start()
+    try:
+        physics.wait_for_controllers(executor)
+        result = physics.run_to_end(executor)
+    finally:
+        law_executor.shutdown()
+        law.destroy_node()
+    phases = [c.phase for _, c, _ in result.commands]
+    assert phases[0] == "controller_timeout"           # braked while it was late
+    assert phases[-1] == "free_deployment"             # and back in step afterwards
+    assert not physics._roles["law"].lost

@@ -398,6 +398,10 @@ class PhysicsNode(Node):
     def _await_answers(self, executor, ns: int, law_due: bool, keeper_due: bool) -> None:
         waiting = [r for r in self._due_roles(ns, law_due, keeper_due)
                    if not self._roles[r].lost]
+        if any(r.lost for r in self._roles.values()):
+            # take what a lost controller sent meanwhile: an answer makes it rejoin
+            for _ in range(8):
+                executor.spin_once(timeout_sec=0.0)
         start = time.monotonic()
         resend = start + RESEND_S
         while waiting and self.context.ok():
