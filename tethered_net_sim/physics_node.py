@@ -64,9 +64,8 @@ def _range(low: float, high: float) -> list[FloatingPointRange]:
 class _Role:
     """One controller the lockstep waits for: the winch law or station keeping."""
 
-    def __init__(self, name: str, every: int):
+    def __init__(self, name: str):
         self.name = name
-        self.every = every
         self.lost = False
         self.last_answer_wall = time.monotonic()
 
@@ -112,20 +111,18 @@ class PhysicsNode(Node):
             raise StartupError(f"scenario {scenario_name!r}: {err}") from None
         self.scenario = scenario
         sim = self.run.sim
-        dt_ns = round(sim.dt_s * 1e9)
         self._every = {
             "sensor": max(1, round((sensor_period or scenario.simulation.output_interval_s)
                                    / sim.dt_s)),
             "clock": max(1, round(clock_period / sim.dt_s)) if clock_period else 0,
             "marker": max(1, round(marker_period / sim.dt_s)) if marker_period else 0,
         }
-        self._dt_ns = dt_ns
         law_cfg = scenario.control.law_config
         self._limits = law_cfg.limits if law_cfg is not None else SpoolLimits()
         self._max_rate = scenario.winch.max_rate_rad_s
-        self._roles = {"law": _Role("winch law", self.run.law_every)}
+        self._roles = {"law": _Role("winch law")}
         if self.run.keep_every:
-            self._roles["keeper"] = _Role("station keeping", self.run.keep_every)
+            self._roles["keeper"] = _Role("station keeping")
 
         self._pubs = {
             TOPIC_CLOCK: self.create_publisher(Clock, TOPIC_CLOCK, QOS_CLOCK),
@@ -382,7 +379,8 @@ class PhysicsNode(Node):
                 {"topics": self.published, "tick_resends": self.tick_resends}, indent=2) + "\n")
         v = self.result.verdicts.to_dict()
         self.get_logger().info("done: " + ", ".join(
-            f"{k} {'yes' if d.get('passed') else 'no'}" for k, d in v.items()))
+            f"{k} {({True: 'yes', False: 'no'}).get(d.get('passed'), 'n/a')}"
+            for k, d in v.items()))
         return self.result
 
     def _due_roles(self, ns: int, law_due: bool, keeper_due: bool) -> list[str]:
