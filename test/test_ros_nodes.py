@@ -328,3 +328,15 @@ def test_a_lost_controller_rejoins_the_lockstep_when_it_answers_again(ros):
     assert phases[0] == "controller_timeout"           # braked while it was late
     assert phases[-1] == "free_deployment"             # and back in step afterwards
     assert not physics._roles["law"].lost
+
+
+def test_real_time_factor_paces_sim_time(ros):
+    """At real_time_factor 2, 1 s of sim time cannot take less than 0.5 s of wall time (the
+    unpaced run takes about 0.2 s here)."""
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=1.0, lockstep=False,
+                                       real_time_factor=2.0, startup_timeout_s=0.0,
+                                       controller_timeout_s=100.0, marker_period_s=0.0)))
+    t0 = time.monotonic()
+    physics.run_to_end(executor)
+    assert time.monotonic() - t0 >= 0.5 - 0.06      # paced at each 0.05 s sensor sample
