@@ -305,3 +305,53 @@ def test_tnet_play_plays_a_recording_to_the_end(recording):
     n = open_bag(bag_path).counts["/winch/joint_states"]
     assert out.returncode == 0, out.stderr
     assert f"played {n} messages" in out.stdout + out.stderr
+
+
+def test_a_foreign_rosbag2_mcap_plays_and_reports_say_what_is_missing(tmp_path):
+    """An MCAP from another writer (mcap-ros2-support's, UNIX-time stamps, no metadata of
+    ours): it opens and plays; the report and the replay check say why they cannot run."""
+    from mcap_ros2.writer import Writer
+
+    path = tmp_path / "foreign.mcap"
+    t0 = 1_700_000_000_000_000_000
+    with path.open("wb") as fh:
+        writer = Writer(fh)
+        schema = writer.register_msgdef("std_msgs/msg/String",
+                                        msg_file("std_msgs/msg/String").read_text())
+        for i in range(20):
+            writer.write_message("/chatter", schema, {"data": f"hello {i}"},
+                                 log_time=t0 + i * 10_000_000)
+        writer.finish()
+    bag = open_bag(path)
+    assert bag.complete and bag.counts == {"/chatter": 20} and not bag.metadata
+    for verb in ("report", "replay-check"):
+        out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", verb, str(path)],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2 and "no scenario in its metadata" in out.stderr
+    lease = DomainLease()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=lease.domain_id)
+    try:
+        from std_msgs.msg import String
+
+        player = PlayerNode(context=context, parameter_overrides=[
+            Parameter("bag", value=str(path)), Parameter("rate", value=0.0)])
+        sink = rclpy.create_node("sink", context=context)
+        got = []
+        sink.create_subscription(String, "/chatter", got.append, QoSProfile(depth=100))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(sink)
+        thread = threading.Thread(target=executor.spin, daemon=True)
+        thread.start()
+        player.wait_for_subscribers(5.0)
+        time.sleep(0.3)
+        assert player.play_once() == 20
+        player.wait_for_acks()
+        time.sleep(0.3)
+        executor.shutdown()
+        player.destroy_node()
+        sink.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+        lease.release()
+    assert [m.data for m in got] == [f"hello {i}" for i in range(20)]
