@@ -12,22 +12,22 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from .. import make_law
-from ..config import ControllerConfigError
 from tethered_net_sim.node_main import StartupError
 from tethered_net_sim.ros_interface import (
     MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM, TOPIC_LAW_STATUS,
     TOPIC_TETHER_STATE, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, MeasurementAssembler,
     command_message, law_status_values, period_ns, status_message)
+
+from .. import make_law
+from ..config import ControllerConfigError
 
 _MSG_TYPES = {TOPIC_WINCH_STATE: JointState, TOPIC_TETHER_STATE: JointState,
               TOPIC_CHASER_ODOM: Odometry, TOPIC_CHASER_ACCEL: AccelStamped}

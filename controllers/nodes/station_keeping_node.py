@@ -16,12 +16,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from std_srvs.srv import SetBool
 
-from .. import make_station_keeping
-from ..config import ControllerConfigError
+from tethered_net_sim.node_main import StartupError, run_node
 from tethered_net_sim.ros_interface import (QOS_RELIABLE, SERVICE_STATION_KEEPING,
                                             TOPIC_KEEPER_STATUS, period_ns, status_message)
-from tethered_net_sim.node_main import StartupError, run_node
 
+from .. import make_station_keeping
+from ..config import ControllerConfigError
 from .law_node import MeasurementNode, load_scenario_param
 
 
