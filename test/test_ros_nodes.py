@@ -340,3 +340,25 @@ def test_real_time_factor_paces_sim_time(ros):
     t0 = time.monotonic()
     physics.run_to_end(executor)
     assert time.monotonic() - t0 >= 0.5 - 0.06      # paced at each 0.05 s sensor sample
+
+
+def test_a_stray_command_does_not_displace_the_answer_of_the_tick(ros):
+    """In lockstep, once the answer to the awaited tick is in, a command with another stamp
+    (a `ros2 topic pub`, a late answer) does not replace it; free-running takes the newest."""
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.1,
+                                       marker_period_s=0.0)))
+    tick = 100_000_000
+
+    def command(sec: int, nanosec: int, rate: float) -> JointState:
+        msg = JointState(name=["winch"], velocity=[rate])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        return msg
+
+    physics._awaiting_ns = tick
+    physics._on_command(command(0, tick, 1.0))           # the answer to the tick
+    physics._on_command(command(99, 0, 5.0))             # a stray one after it
+    assert physics._command[0] == tick and physics._command[1].rate_rad_s == 1.0
+    physics.lockstep = False
+    physics._on_command(command(99, 0, 5.0))
+    assert physics._command[1].rate_rad_s == 5.0

@@ -155,6 +155,7 @@ class PhysicsNode(Node):
         self._command: tuple[int, object] | None = None       # (stamp, parsed | error)
         self._law_status: tuple[int, object] | None = None    # (stamp, LawStatus | error)
         self._keeper_status: tuple[int, dict] | None = None
+        self._awaiting_ns: int | None = None                  # the tick being waited for
         self._applied_ns = -1
         self.create_subscription(JointState, TOPIC_WINCH_COMMAND, self._on_command,
                                  QOS_RELIABLE)
@@ -191,8 +192,19 @@ class PhysicsNode(Node):
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ incoming
+    def _keeps(self, held: tuple | None, ns: int) -> bool:
+        """In lockstep, an answer to the awaited tick is not displaced by a message with
+        another stamp (a stray `ros2 topic pub`, a late answer)."""
+        return (self.lockstep and held is not None and held[0] == self._awaiting_ns
+                and ns != self._awaiting_ns)
+
     def _on_command(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
+        if self._keeps(self._command, ns):
+            self.get_logger().warning(f"{TOPIC_WINCH_COMMAND} stamped {ns / 1e9:.3f} s while "
+                                      "waiting for another tick: ignored",
+                                      throttle_duration_sec=1.0)
+            return
         try:
             self._command = (ns, parse_command(msg))
         except CommandError as err:
@@ -203,6 +215,8 @@ class PhysicsNode(Node):
 
     def _on_law_status(self, msg: DiagnosticArray) -> None:
         ns = stamp_to_ns(msg.header.stamp)
+        if self._keeps(self._law_status, ns):
+            return
         try:
             self._law_status = (ns, parse_law_status(msg))
         except ValueError as err:
@@ -212,6 +226,8 @@ class PhysicsNode(Node):
 
     def _on_keeper_status(self, msg: DiagnosticArray) -> None:
         ns = stamp_to_ns(msg.header.stamp)
+        if self._keeps(self._keeper_status, ns):
+            return
         self._keeper_status = (ns, status_values(msg))
         self._answered("keeper", ns)
 
@@ -402,6 +418,7 @@ class PhysicsNode(Node):
                 executor.spin_once(timeout_sec=0.0)
         start = time.monotonic()
         resend = start + RESEND_S
+        self._awaiting_ns = ns
         while waiting and self.context.ok():
             waiting = [r for r in waiting if not self._has_answer(r, ns)]
             if not waiting:
