@@ -19,6 +19,8 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
+from .bag_writer import METADATA_NAME
+
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -157,6 +159,19 @@ def _messages(bag: Bag, topics: set[str] | None) -> Iterator[BagMessage]:
     except Exception as err:          # zstd, CRC and record errors of a damaged file
         raise BagError(f"{bag.path}: damaged MCAP while reading messages "
                        f"({type(err).__name__}: {err})") from None
+
+
+def recorded_scenario(bag: Bag):
+    """The scenario stored in a recording by the recorder (metadata ``tethered_net_sim``)
+    and that metadata; `BagError` if the file has none."""
+    import yaml
+
+    from .scenario import scenario_from_dict
+
+    meta = bag.metadata.get(METADATA_NAME, {})
+    if "scenario_yaml" not in meta:
+        raise BagError(f"{bag.path}: no scenario in its metadata (not made by this recorder)")
+    return scenario_from_dict(yaml.safe_load(meta["scenario_yaml"])), meta
 
 
 def decode(message: BagMessage):

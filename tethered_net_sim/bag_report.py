@@ -16,9 +16,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from .bag_reader import BagError, decode, open_bag
+from .bag_reader import BagError, decode, open_bag, recorded_scenario
 from .capture import CaptureResult
 from .capture_criteria import evaluate_capture
 from .metrics import effective_period_s
@@ -26,7 +25,6 @@ from .ros_interface import (TOPIC_CHASER_ODOM, TOPIC_KEEPER_STATUS, TOPIC_LAW_ST
                             TOPIC_TETHER_STATE, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_VERDICTS,
                             TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
                             parse_command, stamp_to_ns, status_values)
-from .scenario import scenario_from_dict
 from .target_model import load_target_geometry
 
 
@@ -163,10 +161,7 @@ def _plot_deployment(series: dict, path: Path) -> Path:
 def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) -> dict:
     """Write the report of a recording to ``out_dir``; returns what summary.json holds."""
     bag = open_bag(bag_path)
-    meta = bag.metadata.get("tethered_net_sim", {})
-    if "scenario_yaml" not in meta:
-        raise BagError(f"{bag.path}: no scenario in its metadata (not made by this recorder)")
-    scenario = scenario_from_dict(yaml.safe_load(meta["scenario_yaml"]))
+    scenario, meta = recorded_scenario(bag)
     series = _series(bag)
     events, first_contact, recorded = _events_and_first_contact(bag)
     geometry = load_target_geometry(scenario.target.urdf_path()) \

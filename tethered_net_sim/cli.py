@@ -197,9 +197,12 @@ def cmd_graph(args: argparse.Namespace) -> int:
         if not args.no_record:
             from .recorder_node import default_bag_path
 
-            bag = Path(args.bag) if args.bag and len(scenarios) == 1 else (
-                Path(args.bag) / f"{scenario.name}.mcap" if args.bag
-                else default_bag_path(scenario.name))
+            if not args.bag:
+                bag = default_bag_path(scenario.name)
+            elif len(scenarios) == 1:
+                bag = Path(args.bag)                             # a file
+            else:
+                bag = Path(args.bag) / f"{scenario.name}.mcap"   # a folder for 'all'
         try:
             run = run_graph(scenario, run_dir, domain_id=args.domain_id,
                             lockstep=not args.free_running,

@@ -11,22 +11,17 @@ open-loop check: the measurements are those of the recorded run, whatever the ne
 
 from __future__ import annotations
 
+import importlib
 import math
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bag_reader import BagError, open_bag
+from .bag_reader import BagError, open_bag, recorded_scenario
 from .ros_interface import (MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_WINCH_COMMAND, CommandError,
                             message_class, parse_command, stamp_ns_of_cdr)
 
-LAW_NODES = {
-    "free": ("controllers.nodes.open_loop_node", "OpenLoopNode"),
-    "open_loop": ("controllers.nodes.open_loop_node", "OpenLoopNode"),
-    "pd": ("controllers.nodes.pd_tension_node", "PDTensionNode"),
-    "gain_scheduled": ("controllers.nodes.gain_scheduled_node", "GainScheduledNode"),
-}
 ANSWER_TIMEOUT_S = 5.0
 
 
@@ -83,22 +78,17 @@ def _describe(parsed) -> str:
 def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = None
                  ) -> ReplayReport:
     import rclpy
-    import yaml
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from .graph import DomainLease
-    from .scenario import scenario_from_dict
+    from .graph import LAW_MODULES, DomainLease
 
     bag = open_bag(bag_path)
-    meta = bag.metadata.get("tethered_net_sim", {})
-    if "scenario_yaml" not in meta:
-        raise BagError(f"{bag.path}: no scenario in its metadata (not made by this recorder)")
-    scenario = scenario_from_dict(yaml.safe_load(meta["scenario_yaml"]))
+    scenario, meta = recorded_scenario(bag)
     law = scenario.control.law if scenario.control else None
-    if law not in LAW_NODES:
+    if law not in LAW_MODULES:
         raise BagError(f"{bag.path}: the recorded scenario has no winch law")
     missing_topics = [t for t in (*MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND) if t not in bag.topics]
     if missing_topics:
@@ -114,10 +104,7 @@ def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = Non
             bundles.setdefault(ns, {}).setdefault(m.topic, m.data)
     ticks = sorted(ns for ns in recorded if len(bundles.get(ns, {})) == len(MEASUREMENT_TOPICS))
 
-    module_name, class_name = LAW_NODES[law]
-    import importlib
-
-    node_class = getattr(importlib.import_module(module_name), class_name)
+    node_class = importlib.import_module(LAW_MODULES[law]).NODE_CLASS
     parameters = dict(parameters or {})
     with tempfile.TemporaryDirectory() as tmp:
         scenario_file = Path(tmp) / "scenario.yaml"

@@ -21,6 +21,9 @@ class GainScheduledNode(WinchLawNode):
         super().__init__("gain_scheduled_controller", **node_kwargs)
 
 
+NODE_CLASS = GainScheduledNode          # what tools that start the node in-process take
+
+
 def main(args=None) -> int:
     return run_node(GainScheduledNode, args=args)
 

@@ -18,6 +18,9 @@ class OpenLoopNode(WinchLawNode):
         super().__init__("open_loop_controller", **node_kwargs)
 
 
+NODE_CLASS = OpenLoopNode          # what tools that start the node in-process take
+
+
 def main(args=None) -> int:
     return run_node(OpenLoopNode, args=args)
 

@@ -26,6 +26,9 @@ class PDTensionNode(WinchLawNode):
         super().__init__("pd_tension_controller", **node_kwargs)
 
 
+NODE_CLASS = PDTensionNode          # what tools that start the node in-process take
+
+
 def main(args=None) -> int:
     return run_node(PDTensionNode, args=args)
 
