@@ -4,10 +4,10 @@ the replay regression check and the report from a recording."""
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -15,7 +15,7 @@ import pytest
 import rclpy
 import yaml
 from mcap.reader import make_reader
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
@@ -23,11 +23,13 @@ from sensor_msgs.msg import JointState
 from tethered_net_sim.bag_reader import BagError, open_bag
 from tethered_net_sim.bag_report import bag_report
 from tethered_net_sim.bag_schema import SEPARATOR, msg_file
-from tethered_net_sim.graph import DomainLease, run_graph
+from tethered_net_sim.graph import run_graph
 from tethered_net_sim.player_node import PlayerNode
 from tethered_net_sim.replay_check import replay_check
 from tethered_net_sim.ros_interface import GRAPH_TOPICS, message_class, stamp_ns_of_cdr
 from tethered_net_sim.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+
+from _ros import ros_context, spinning
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION_S = 3.0
@@ -164,10 +166,7 @@ def test_report_from_the_recording_equals_the_run(recording, tmp_path):
 def test_player_plays_topics_from_an_offset_with_clock(recording):
     _, bag_path, _, _ = recording
     bag = open_bag(bag_path)
-    lease = DomainLease()
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=lease.domain_id)
-    try:
+    with ros_context() as context:
         player = PlayerNode(context=context, parameter_overrides=[
             Parameter("bag", value=str(bag_path)), Parameter("rate", value=0.0),
             Parameter("start_offset_s", value=1.0),
@@ -177,21 +176,14 @@ def test_player_plays_topics_from_an_offset_with_clock(recording):
         for topic in got:
             kind = message_class(GRAPH_TOPICS[topic])
             sink.create_subscription(kind, topic, got[topic].append, QoSProfile(depth=10000))
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(sink)
-        thread = threading.Thread(target=executor.spin, daemon=True)
-        thread.start()
-        player.wait_for_subscribers(5.0)
-        time.sleep(0.5)
-        sent = player.play_once()
-        player.wait_for_acks()
-        time.sleep(0.5)
-        executor.shutdown()
+        with spinning(sink):
+            player.wait_for_subscribers(5.0)
+            time.sleep(0.5)
+            sent = player.play_once()
+            player.wait_for_acks()
+            time.sleep(0.5)
         player.destroy_node()
         sink.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
-        lease.release()
     first = min(m.log_time_ns for m in bag.messages())
     expected = {t: sum(1 for m in bag.messages({t}) if m.log_time_ns >= first + 1_000_000_000)
                 for t in ("/winch/joint_states", "/winch/joint_command")}
@@ -207,38 +199,33 @@ def test_player_plays_topics_from_an_offset_with_clock(recording):
 # ----------------------------------------------------------------------------- kill tests
 def _record_and_signal(tmp_path: Path, sig: int, n: int = 400) -> Path:
     bag = tmp_path / f"killed_{sig}.mcap"
-    lease = DomainLease()
-    env = {**__import__("os").environ, "ROS_DOMAIN_ID": str(lease.domain_id),
-           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    proc = subprocess.Popen([sys.executable, "-m", "tethered_net_sim.recorder_node",
-                             "--ros-args", "-p", "topics:=['/test/js:sensor_msgs/msg/JointState']",
-                             "-p", f"output:={bag}", "-p", "flush_period_s:=0.2"],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=lease.domain_id)
-    try:
-        node = rclpy.create_node("talker", context=context)
-        pub = node.create_publisher(JointState, "/test/js", QoSProfile(depth=1000))
-        end = time.monotonic() + 30.0
-        while pub.get_subscription_count() < 1 and time.monotonic() < end:
-            time.sleep(0.05)
-        assert pub.get_subscription_count() == 1, "recorder did not subscribe"
-        for i in range(n):
-            msg = JointState(name=["winch"], position=[float(i)])
-            msg.header.stamp.sec = i
-            pub.publish(msg)
-        from rclpy.duration import Duration
-
-        assert pub.wait_for_all_acked(Duration(seconds=10.0))
-        time.sleep(1.0)                          # past the 0.2 s chunk clock: all flushed
-        proc.send_signal(sig)
-        proc.wait(timeout=30)
-        node.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
-        lease.release()
-        if proc.poll() is None:
-            proc.kill()
+    with ros_context() as context:
+        env = {**os.environ, "ROS_DOMAIN_ID": str(context.get_domain_id()),
+               "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        proc = subprocess.Popen([sys.executable, "-m", "tethered_net_sim.recorder_node",
+                                 "--ros-args", "-p",
+                                 "topics:=['/test/js:sensor_msgs/msg/JointState']",
+                                 "-p", f"output:={bag}", "-p", "flush_period_s:=0.2"],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        try:
+            node = rclpy.create_node("talker", context=context)
+            pub = node.create_publisher(JointState, "/test/js", QoSProfile(depth=1000))
+            end = time.monotonic() + 30.0
+            while pub.get_subscription_count() < 1 and time.monotonic() < end:
+                time.sleep(0.05)
+            assert pub.get_subscription_count() == 1, "recorder did not subscribe"
+            for i in range(n):
+                msg = JointState(name=["winch"], position=[float(i)])
+                msg.header.stamp.sec = i
+                pub.publish(msg)
+            assert pub.wait_for_all_acked(Duration(seconds=10.0))
+            time.sleep(1.0)                      # past the 0.2 s chunk clock: all flushed
+            proc.send_signal(sig)
+            proc.wait(timeout=30)
+            node.destroy_node()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
     return bag
 
 
@@ -328,30 +315,20 @@ def test_a_foreign_rosbag2_mcap_plays_and_reports_say_what_is_missing(tmp_path):
         out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", verb, str(path)],
                              capture_output=True, text=True, timeout=120)
         assert out.returncode == 2 and "no scenario in its metadata" in out.stderr
-    lease = DomainLease()
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=lease.domain_id)
-    try:
-        from std_msgs.msg import String
+    from std_msgs.msg import String
 
+    with ros_context() as context:
         player = PlayerNode(context=context, parameter_overrides=[
             Parameter("bag", value=str(path)), Parameter("rate", value=0.0)])
         sink = rclpy.create_node("sink", context=context)
         got = []
         sink.create_subscription(String, "/chatter", got.append, QoSProfile(depth=100))
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(sink)
-        thread = threading.Thread(target=executor.spin, daemon=True)
-        thread.start()
-        player.wait_for_subscribers(5.0)
-        time.sleep(0.3)
-        assert player.play_once() == 20
-        player.wait_for_acks()
-        time.sleep(0.3)
-        executor.shutdown()
+        with spinning(sink):
+            player.wait_for_subscribers(5.0)
+            time.sleep(0.3)
+            assert player.play_once() == 20
+            player.wait_for_acks()
+            time.sleep(0.3)
         player.destroy_node()
         sink.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
-        lease.release()
     assert [m.data for m in got] == [f"hello {i}" for i in range(20)]

@@ -4,7 +4,6 @@ wait, the controller timeout, bad commands, live parameters, and equality with h
 from __future__ import annotations
 
 import math
-import threading
 import time
 from pathlib import Path
 
@@ -24,11 +23,13 @@ from controllers.nodes.gain_scheduled_node import GainScheduledNode
 from controllers.nodes.open_loop_node import OpenLoopNode
 from controllers.nodes.pd_tension_node import PDTensionNode
 from controllers.nodes.station_keeping_node import StationKeepingNode
-from tethered_net_sim.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.graph import DomainLease
 from tethered_net_sim.physics_node import PhysicsNode
+from tethered_net_sim.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns
 from tethered_net_sim.scenario import load_scenario, scenario_to_dict
+
+from _ros import ros_context, spinning
 
 ROOT_CONFIG = Path(__file__).resolve().parents[1] / "config"
 
@@ -92,6 +93,17 @@ def scenario_file(tmp_path, name: str, overrides: dict) -> str:
     return str(path)
 
 
+def run_with_law_in_thread(executor, physics, law):
+    """Run the physics node to the end with the law node spinning in a thread of its own
+    (so that a slow law really is slow for the physics node)."""
+    try:
+        with spinning(law):
+            physics.wait_for_controllers(executor)
+            return physics.run_to_end(executor)
+    finally:
+        law.destroy_node()
+
+
 def test_topics_types_and_sim_time_stamps(ros):
     executor, add = ros
     physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=1.0,
@@ -142,7 +154,6 @@ def test_lockstep_waits_for_a_slow_controller(ros):
     duration = 15.3                          # over the 15 s switch to spooling out
     physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=duration,
                                        marker_period_s=0.0)))
-    law_executor = SingleThreadedExecutor()
     law = OpenLoopNode(**params(scenario="open_loop"))
     slow_tick = law.on_tick
 
@@ -151,15 +162,7 @@ def test_lockstep_waits_for_a_slow_controller(ros):
         slow_tick(ns, m)
 
     law.on_tick = on_tick
-    law_executor.add_node(law)
-    thread = threading.Thread(target=law_executor.spin, daemon=True)
-    thread.start()
-    try:
-        physics.wait_for_controllers(executor)
-        result = physics.run_to_end(executor)
-    finally:
-        law_executor.shutdown()
-        law.destroy_node()
+    result = run_with_law_in_thread(executor, physics, law)
     reference = run_capture(load_scenario("open_loop"), duration_s=duration)
     assert result.commands == reference.commands
     assert result.final_state_digest == reference.final_state_digest
@@ -254,34 +257,24 @@ def test_gains_come_from_a_params_file(tmp_path):
     path = tmp_path / "gains.yaml"
     path.write_text("pd_tension_controller:\n  ros__parameters:\n    scenario: pd\n"
                     "    kp_rad_s_per_n: -0.75\n    max_spool_in_m_s: 1.5\n")
-    lease = DomainLease()
-    rclpy.init(args=["--ros-args", "--params-file", str(path)], domain_id=lease.domain_id)
-    node = None
-    try:
-        node = PDTensionNode()
+    with ros_context(["--ros-args", "--params-file", str(path)]) as context:
+        node = PDTensionNode(context=context)
         cfg = node.law._config
-        assert (cfg.kp_rad_s_per_n, cfg.limits.max_spool_in_m_s) == (-0.75, 1.5)
-        assert cfg.kd_rad_per_n == 0.02                  # not in the file: the scenario's
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.shutdown()
-        lease.release()
+        node.destroy_node()
+    assert (cfg.kp_rad_s_per_n, cfg.limits.max_spool_in_m_s) == (-0.75, 1.5)
+    assert cfg.kd_rad_per_n == 0.02                      # not in the file: the scenario's
 
 
 def test_the_shipped_params_file_loads_into_every_controller():
     path = ROOT_CONFIG / "controllers.params.yaml"
-    lease = DomainLease()
-    rclpy.init(args=["--ros-args", "--params-file", str(path)], domain_id=lease.domain_id)
     nodes = []
-    try:
-        for cls in (OpenLoopNode, PDTensionNode, GainScheduledNode, StationKeepingNode):
-            nodes.append(cls())
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.shutdown()
-        lease.release()
+    with ros_context(["--ros-args", "--params-file", str(path)]) as context:
+        try:
+            for cls in (OpenLoopNode, PDTensionNode, GainScheduledNode, StationKeepingNode):
+                nodes.append(cls(context=context))
+        finally:
+            for node in nodes:
+                node.destroy_node()
     assert len(nodes) == 4
 
 
@@ -314,16 +307,7 @@ def test_a_lost_controller_rejoins_the_lockstep_when_it_answers_again(ros):
         tick(ns, m)
 
     law.on_tick = on_tick
-    law_executor = SingleThreadedExecutor()
-    law_executor.add_node(law)
-    thread = threading.Thread(target=law_executor.spin, daemon=True)
-    thread.start()
-    try:
-        physics.wait_for_controllers(executor)
-        result = physics.run_to_end(executor)
-    finally:
-        law_executor.shutdown()
-        law.destroy_node()
+    result = run_with_law_in_thread(executor, physics, law)
     phases = [c.phase for _, c, _ in result.commands]
     assert phases[0] == "controller_timeout"           # braked while it was late
     assert phases[-1] == "free_deployment"             # and back in step afterwards
