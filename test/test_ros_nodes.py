@@ -300,9 +300,13 @@ def test_a_lost_controller_rejoins_the_lockstep_when_it_answers_again(ros):
     late = {"ticks": 0}
     tick = law.on_tick
 
-    def on_tick(ns, m):                 # the first answer comes 1 s late, then on time
+    def on_tick(ns, m):
+        """The first answer comes only after the physics node has given up on it (so late
+        however fast this machine is), then every answer is on time."""
         if late["ticks"] == 0:
-            time.sleep(1.0)
+            deadline = time.monotonic() + 10.0
+            while not physics._roles["law"].lost and time.monotonic() < deadline:
+                time.sleep(0.01)
         late["ticks"] += 1
         tick(ns, m)
 
