@@ -208,3 +208,45 @@ def test_fixed_chaser_does_not_move_while_the_winch_pulls():
         sim.set_station_keeping(False)
         sim.run(0.5)
         assert np.abs(sim.rigid.position_m - held).max() > 0.0  # released: free again
+
+
+def test_distance_lower_bound_never_exceeds_the_distance():
+    """The skip of points clear of the target rests on d(q) >= d(q_ref) - |q - q_ref| in the
+    target's frame, whatever the target did meanwhile: checked on 20,000 random pairs, with
+    the target moved and turned between the reference and the query."""
+    g = load_target_geometry(ZENIT)
+    rng = np.random.default_rng(7)
+    state = np.zeros(K.CONTACT_STATE_FIELDS)
+    worst = -np.inf
+    for _ in range(20_000):
+        tgt = np.zeros(K.TARGET_FIELDS)
+        tgt[K.T_POS:K.T_POS + 3] = rng.normal(0.0, 2.0, 3)
+        tgt[K.T_ROT:K.T_ROT + 9] = rpy_matrix(*rng.uniform(-math.pi, math.pi, 3)).reshape(-1)
+        o = tgt[K.T_POS:K.T_POS + 3]
+        p_ref = o + rng.normal(0.0, 4.0, 3)
+        d_ref = K._target_distance(g.shapes, tgt, *o, *p_ref)[0]
+        K._set_reference(state, tgt, d_ref, *(p_ref - o))
+        tgt[K.T_POS:K.T_POS + 3] += rng.normal(0.0, 0.5, 3)          # the target moves
+        tgt[K.T_ROT:K.T_ROT + 9] = (rpy_matrix(*rng.normal(0.0, 0.2, 3))
+                                    @ tgt[K.T_ROT:K.T_ROT + 9].reshape(3, 3)).reshape(-1)
+        o = tgt[K.T_POS:K.T_POS + 3]
+        p = p_ref + rng.normal(0.0, 1.0, 3)                           # and the point
+        d = K._target_distance(g.shapes, tgt, *o, *p)[0]
+        worst = max(worst, K._distance_lower_bound(state, tgt, *(p - o)) - d)
+    assert worst <= 1e-12
+
+
+def test_skipping_points_clear_of_the_target_changes_nothing():
+    """The same run with every point's reference forgotten before each step (so every point
+    near the target gets its exact shape query, as before the skip existed) ends bit-identical."""
+    digests = []
+    for forget in (False, True):
+        with _capture_sim(7.0) as sim:
+            for _ in range(7000):
+                if forget:
+                    sim.ct_state[:, K.S_REF_DIST] = K.NO_REFERENCE
+                    sim.span_state[:, :, K.S_REF_DIST] = K.NO_REFERENCE
+                sim.step()
+            assert sim.first_contact_time_s is not None
+            digests.append(sim.state_digest())
+    assert digests[0] == digests[1]

@@ -7,6 +7,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -220,15 +221,20 @@ def test_launch_files_start_the_graph_of_their_scenario(monkeypatch):
         assert all(n.kwargs["parameters"][0]["use_sim_time"] is True for n in nodes)
 
 
-def test_ctrl_c_stops_every_node_of_the_graph(tmp_path):
-    """SIGINT to `tnet graph` (what Ctrl-C sends) is passed on to every node; none is left."""
-    import signal
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"),
+                                             (signal.SIGTERM, 143, "terminated")])
+def test_ctrl_c_or_sigterm_stops_every_node_of_the_graph(tmp_path, sig, code, word):
+    """SIGINT to `tnet graph` (what Ctrl-C sends) or SIGTERM (what `timeout` and service
+    managers send) stops every node and closes the recording; none is left."""
     import time
 
     proc = subprocess.Popen([sys.executable, "-m", "tethered_net_sim.cli", "graph", "pd",
                              "--out", str(tmp_path), "--bag", str(tmp_path / "pd.mcap"),
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True,
+                            # as from a terminal: a shell that started these tests in the
+                            # background (`pytest &`) left SIGINT ignored for its children
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     physics_log = tmp_path / "pd" / "logs" / "physics.log"
     end = time.monotonic() + 120.0
     while time.monotonic() < end and "lockstep" not in (
@@ -236,9 +242,9 @@ def test_ctrl_c_stops_every_node_of_the_graph(tmp_path):
         time.sleep(0.2)
     assert "lockstep" in physics_log.read_text(), "the physics node did not start"
     time.sleep(1.0)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "interrupted" in err
+    assert proc.returncode == code and word in err, (proc.returncode, err[-3000:])
     left = subprocess.run(["pgrep", "-f", str(tmp_path / "pd" / "scenario.yaml")],
                           capture_output=True, text=True)
     assert left.stdout.strip() == "", "nodes left running"

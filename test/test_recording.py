@@ -20,7 +20,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
-from tethered_net_sim.bag_reader import BagError, open_bag
+from tethered_net_sim.bag_reader import BagError, decode, open_bag
 from tethered_net_sim.bag_report import bag_report
 from tethered_net_sim.bag_schema import SEPARATOR, msg_file
 from tethered_net_sim.graph import run_graph
@@ -189,9 +189,14 @@ def test_player_plays_topics_from_an_offset_with_clock(recording):
                 for t in ("/winch/joint_states", "/winch/joint_command")}
     assert sent == sum(expected.values())
     assert {t: len(got[t]) for t in expected} == expected
-    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-              for m in got["/winch/joint_states"]]
-    assert min(stamps) >= first + 1_000_000_000
+    # the recorded ones, in order: those logged (received, in sim time) from the offset on.
+    # Their header stamps may be a sample earlier than the log time, if /clock overtook them.
+    def stamps(messages):
+        return [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in messages]
+
+    assert stamps(got["/winch/joint_states"]) == stamps(
+        decode(m) for m in bag.messages({"/winch/joint_states"})
+        if m.log_time_ns >= first + 1_000_000_000)
     clock = [m.clock.sec * 10**9 + m.clock.nanosec for m in got["/clock"]]
     assert clock == sorted(clock) and clock[0] >= first + 1_000_000_000
 

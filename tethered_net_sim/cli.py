@@ -4,7 +4,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, load_scenario,
@@ -412,9 +414,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(Exception):
+    """SIGTERM, raised in the main thread so that cleanup (a graph's nodes) runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
         return args.func(args)
     except ScenarioError as exc:
@@ -423,6 +435,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tnet: interrupted", file=sys.stderr)
         return 130
+    except _Terminated:
+        print("tnet: terminated", file=sys.stderr)
+        return 143
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -341,8 +341,14 @@ O_CONTACTS = 6      # contacts active in the last substep
 O_NORMAL_FORCE = 7  # step-averaged sum of normal contact forces [N]
 CONTACT_OUT_FIELDS = 8
 # per-contact state (float64): world normal (3), world surface point (3), kept flag, normal and
-# surface point in the target's frame (3 + 3)
-CONTACT_STATE_FIELDS = 14  # [13]: the point's distance from the target at its last test
+# surface point in the target's frame (3 + 3); [13]: a lower bound of the point's distance from
+# the target at its last test; [14]: the exact distance at the last exact test and [15:18] where
+# the point then was, in the target's frame (the reference of that lower bound)
+S_DIST = 13
+S_REF_DIST = 14
+S_REF_POS = 15
+CONTACT_STATE_FIELDS = 18
+NO_REFERENCE = -1e300       # S_REF_DIST before any exact test: bounds nothing
 
 
 @njit(cache=True, inline="always")
@@ -456,6 +462,34 @@ def _target_distance(shapes, tgt, ox, oy, oz, px, py, pz):
 
 
 @njit(cache=True, inline="always")
+def _set_reference(state, tgt, d, rx, ry, rz):
+    """Remember an exact distance d and where the point was (r from the CoM, in the world)."""
+    state[S_REF_DIST] = d
+    for k in range(3):
+        state[S_REF_POS + k] = (tgt[T_ROT + k] * rx + tgt[T_ROT + 3 + k] * ry
+                                + tgt[T_ROT + 6 + k] * rz)
+
+
+@njit(cache=True, inline="always")
+def _distance_lower_bound(state, tgt, rx, ry, rz):
+    """A lower bound of the point's distance from the target, without a shape query.
+
+    The target is rigid, so in its frame its signed distance field is fixed and (a minimum of
+    exact distance fields) 1-Lipschitz: d(q) >= d(q_ref) - |q - q_ref| for any q, whatever
+    the target and the point did since the reference test. A point whose bound clears its
+    radius cannot be in contact, and the exact query it would have had changes nothing.
+    """
+    qx = tgt[T_ROT + 0] * rx + tgt[T_ROT + 3] * ry + tgt[T_ROT + 6] * rz - state[S_REF_POS]
+    qy = tgt[T_ROT + 1] * rx + tgt[T_ROT + 4] * ry + tgt[T_ROT + 7] * rz - state[S_REF_POS + 1]
+    qz = tgt[T_ROT + 2] * rx + tgt[T_ROT + 5] * ry + tgt[T_ROT + 8] * rz - state[S_REF_POS + 2]
+    return state[S_REF_DIST] - np.sqrt(qx * qx + qy * qy + qz * qz)
+
+
+# rounding allowance of the lower-bound skip [m] (the bound's own error is ~1e-14 m)
+_BOUND_MARGIN = 1e-9
+
+
+@njit(cache=True, inline="always")
 def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_in, state,
                       out, h, t_sub, friction, persistent):
     """Kelvin-Voigt contact of one point with the target, solved implicitly (XPBD).
@@ -498,7 +532,8 @@ def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_
             state[13] = 1e300
             return lam_in
         d, nx, ny, nz = _target_distance(shapes, tgt, ox, oy, oz, px, py, pz)
-        state[13] = d
+        state[S_DIST] = d
+        _set_reference(state, tgt, d, rx, ry, rz)
         hit = d < radius
         sx = px - d * nx
         sy = py - d * ny
@@ -659,6 +694,16 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                 ct_state[p, 6] = 0.0
                 ct_state[p, 13] = 1e300
                 continue
+            if ct_state[p, 6] == 0.0:
+                # clear of the surface by more than this substep's travel (which the swept
+                # test would sample): no query needed
+                lower = _distance_lower_bound(ct_state[p], tgt, dx, dy, dz)
+                mx = x[p, 0] - x0[p, 0]
+                my = x[p, 1] - x0[p, 1]
+                mz = x[p, 2] - x0[p, 2]
+                if lower - np.sqrt(mx * mx + my * my + mz * mz) > radius[p] + _BOUND_MARGIN:
+                    ct_state[p, 13] = lower
+                    continue
         ct_lam[p] = _contact_response(x, x0, w, p, p, 1.0, 0.0, radius[p], shapes, tgt,
                                       contact, ct_lam[p], ct_state[p], out, h, t_sub,
                                       friction, True)
@@ -683,6 +728,9 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                 dy = 0.5 * (x[a, 1] + x[b, 1]) - oy
                 dz = 0.5 * (x[a, 2] + x[b, 2]) - oz
                 if dx * dx + dy * dy + dz * dz > lim * lim:
+                    continue
+                if (_distance_lower_bound(span_state[t, k], tgt, dx, dy, dz)
+                        > cable_radius + _BOUND_MARGIN):
                     continue
             span_lam[t, k] = _contact_response(x, x0, w, a, b, 0.5, 0.5, cable_radius, shapes,
                                                tgt, contact, span_lam[t, k], span_state[t, k],
@@ -730,10 +778,6 @@ def xpbd_step(x, v, w, x0,
     h = dt / n_sub
     inv_h2 = 1.0 / (h * h)
     n_t = ch_pt.shape[0]
-    cap = ch_pt.shape[1]
-    u = np.zeros((cap, 3))
-    work_f = np.zeros((8, cap))
-    work_i = np.zeros((2, cap), dtype=np.int64)
     impulse[:, :] = 0.0
     ct_out[:] = 0.0
     has_target = shapes.shape[0] > 0
@@ -746,6 +790,16 @@ def xpbd_step(x, v, w, x0,
                              first_tether_particle)
     if status != OK:
         return status
+    # scratch for the cable solve, sized by the longest chain now (not by the chains'
+    # capacity, which is sized for the whole run: zeroing that each step cost more than the
+    # net's solve)
+    longest = 2
+    for t in range(n_t):
+        if ch_n[t] > longest:
+            longest = ch_n[t]
+    u = np.empty((longest, 3))
+    work_f = np.empty((8, longest))
+    work_i = np.empty((2, longest), dtype=np.int64)
     # high-water mark of particle slots ever used, read after the topology update so that a
     # section paid out into a fresh slot is integrated from this step on
     n_p = pool_n[1]
@@ -889,7 +943,11 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
     m_sec = cable[C_MASS]
     n_t = ch_pt.shape[0]
     cap = ch_pt.shape[1]
-    lengths = np.empty(cap)
+    longest = 2
+    for t in range(n_t):
+        if ch_n[t] > longest:
+            longest = ch_n[t]
+    lengths = np.empty(longest)
     for t in range(n_t):
         n = ch_n[t]
         if n < 2:

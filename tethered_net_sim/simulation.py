@@ -181,6 +181,8 @@ class Simulation:
         self.ct_state = np.zeros((capacity, K.CONTACT_STATE_FIELDS))
         self.span_lam = np.zeros((n_tethers, chain_cap))
         self.span_state = np.zeros((n_tethers, chain_cap, K.CONTACT_STATE_FIELDS))
+        self.ct_state[:, K.S_REF_DIST] = K.NO_REFERENCE
+        self.span_state[:, :, K.S_REF_DIST] = K.NO_REFERENCE
         self.ct_out = np.zeros(K.CONTACT_OUT_FIELDS)
         self.target_impulse_total_n_s = np.zeros(3)
         self.target_angular_impulse_total_n_m_s = np.zeros(3)
