@@ -140,6 +140,14 @@ def test_a_node_with_a_bad_scenario_says_why_and_exits_2(tmp_path):
     assert "Traceback" not in out.stderr
 
 
+def test_a_parameter_of_the_wrong_type_is_named_and_exits_2():
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.physics_node",
+                          "--ros-args", "-p", "scenario:=pd", "-p", "duration_s:=40"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "duration_s" in out.stderr and "DOUBLE" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
 def test_domain_leases_are_exclusive():
     a = DomainLease()
     try:

@@ -11,6 +11,7 @@ import sys
 from typing import Callable
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
@@ -35,6 +36,9 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
         return body(node) or 0
     except errors as err:
         print(f"error: {err}", file=sys.stderr)
+        return 2
+    except ParameterException as err:       # e.g. duration_s:=40 where a double is declared
+        print(f"error: bad parameter: {err}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
