@@ -9,7 +9,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "controllers", "controllers.*"]),
-    package_data={PACKAGE: ["scenarios/*.yaml", "targets/*.urdf"]},
+    package_data={PACKAGE: ["scenarios/*.yaml", "targets/*.urdf", "config/*.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

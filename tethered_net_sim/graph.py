@@ -37,6 +37,9 @@ LAW_MODULES = {
 }
 KEEPER_MODULE = "controllers.nodes.station_keeping_node"
 RECORDER_MODULE = "tethered_net_sim.recorder_node"
+# the writers' heartbeat every 50 ms instead of 3 s: the last samples are acknowledged at
+# once, so the physics node's wait for that at the end takes ms, not seconds
+FASTDDS_PROFILES = Path(__file__).parent / "config" / "fastdds_profiles.xml"
 DOMAIN_IDS = range(1, 101)     # 0 is everyone's default; ids above ~101 clash with ports
 STOP_GRACE_S = 10.0
 
@@ -140,6 +143,8 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
            "RMW_IMPLEMENTATION": os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp"),
            "PYTHONUNBUFFERED": "1"}
     env.pop("ROS_LOCALHOST_ONLY", None)
+    if not (env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get("FASTDDS_DEFAULT_PROFILES_FILE")):
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILES)
     params = {"scenario": str(scenario_file), "use_sim_time": True}
     physics = {**params, "output_dir": str(out_dir), "lockstep": lockstep,
                "real_time_factor": float(real_time_factor), "plots": plots,

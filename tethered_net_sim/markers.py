@@ -25,8 +25,24 @@ _TARGET = ColorRGBA(r=0.6, g=0.6, b=0.7, a=0.8)
 _CHASER = ColorRGBA(r=0.2, g=0.5, b=0.9, a=1.0)
 
 
-def _points(xyz: np.ndarray) -> list[Point]:
-    return [Point(x=a, y=b, z=c) for a, b, c in xyz.tolist()]
+class _PointPool:
+    """Point messages made once and refilled for every array: constructing a Point costs
+    about twice setting its fields, and a publish copies the values out at once, so the
+    objects are free again when `build` returns."""
+
+    def __init__(self):
+        self._points: list[Point] = []
+
+    def fill(self, xyz: np.ndarray) -> list[Point]:
+        rows = xyz.tolist()
+        pool = self._points
+        while len(pool) < len(rows):
+            pool.append(Point())
+        for p, (a, b, c) in zip(pool, rows):
+            p.x = a
+            p.y = b
+            p.z = c
+        return pool[:len(rows)]
 
 
 def _pose(position, rotation: np.ndarray) -> Pose:
@@ -48,6 +64,10 @@ class SceneMarkers:
         self._chaser_side_m = sim.scenario.chaser.side_length_m
         self._shapes = ([] if sim.target_geometry is None else
                         [row for row in sim.target_geometry.shapes])
+        self._pools: dict[str, _PointPool] = {}
+
+    def _points(self, key: str, xyz: np.ndarray) -> list[Point]:
+        return self._pools.setdefault(key, _PointPool()).fill(xyz)
 
     def _marker(self, stamp, ns: str, mid: int, kind: int, color: ColorRGBA) -> Marker:
         m = Marker()
@@ -62,6 +82,8 @@ class SceneMarkers:
         return m
 
     def build(self, stamp_ns: int) -> MarkerArray:
+        """The array of the current state; publish it before the next `build`, which refills
+        its points."""
         sim = self.sim
         stamp = ns_to_stamp(stamp_ns)
         x = sim.x
@@ -69,19 +91,19 @@ class SceneMarkers:
 
         net = self._marker(stamp, "net", 0, Marker.LINE_LIST, _NET)
         net.scale.x = 0.03
-        net.points = _points(x[self._threads])
+        net.points = self._points("net", x[self._threads])
         out.markers.append(net)
 
         for t in range(sim.n_tethers):
             m = self._marker(stamp, "tether", t, Marker.LINE_STRIP, _TETHER)
             m.scale.x = 0.04
-            m.points = _points(sim.tether_points(t))
+            m.points = self._points(f"tether{t}", sim.tether_points(t))
             out.markers.append(m)
 
         corners = self._marker(stamp, "corner_masses", 0, Marker.SPHERE_LIST, _CORNER)
         d = 2.0 * sim.scenario.contact.corner_mass_radius_m
         corners.scale.x = corners.scale.y = corners.scale.z = max(d, 0.2)  # visible
-        corners.points = _points(x[self._corners])
+        corners.points = self._points("corners", x[self._corners])
         out.markers.append(corners)
 
         rigid = sim.rigid

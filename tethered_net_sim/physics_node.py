@@ -42,7 +42,7 @@ from .ros_interface import (
     TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
     TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
     measurement_messages, ns_to_stamp, parse_command, parse_law_status, rotate, stamp_to_ns,
-    status_message, status_values)
+    status_message, status_values, take_pending)
 from .scenario import ScenarioError, load_scenario
 from .target_model import TargetModelError
 
@@ -157,8 +157,8 @@ class PhysicsNode(Node):
         self._keeper_status: tuple[int, dict] | None = None
         self._awaiting_ns: int | None = None                  # the tick being waited for
         self._applied_ns = -1
-        self.create_subscription(JointState, TOPIC_WINCH_COMMAND, self._on_command,
-                                 QOS_RELIABLE)
+        self._command_sub = self.create_subscription(JointState, TOPIC_WINCH_COMMAND,
+                                                     self._on_command, QOS_RELIABLE)
         self._law_status_sub = self.create_subscription(
             DiagnosticArray, TOPIC_LAW_STATUS, self._on_law_status, QOS_RELIABLE)
         self._keeper_status_sub = self.create_subscription(
@@ -351,12 +351,14 @@ class PhysicsNode(Node):
         sim = run.sim
         every = self._every
         wall0 = time.monotonic()
-        while self.context.ok():
+        while True:
             k = sim.step_count
             ns = sim.time_ns
             law_due, keeper_due = run.law_due, run.keeper_due
             tick = law_due or keeper_due
             if tick or k % every["sensor"] == 0:
+                if not self.context.ok():   # (asked here, not every step: it costs 8 us)
+                    break
                 self._publish_clock(ns)
                 self._publish_sensors(ns)
             elif every["clock"] and k % every["clock"] == 0:
@@ -440,6 +442,17 @@ class PhysicsNode(Node):
                 self.tick_resends += 1
                 resend = now + RESEND_S
             executor.spin_once(timeout_sec=min(0.05, max(0.0, resend - now)))
+            self._take_answers()
+
+    def _take_answers(self) -> None:
+        """The rest of the answers already here, without an executor cycle each."""
+        for sub, callback in ((self._command_sub, self._on_command),
+                              (self._law_status_sub, self._on_law_status),
+                              (self._keeper_status_sub, self._on_keeper_status)):
+            pending = take_pending(sub)
+            while pending is not None:
+                callback(pending)
+                pending = take_pending(sub)
 
     def _apply_answers(self, ns: int, law_due: bool, keeper_due: bool) -> None:
         run = self.run

@@ -116,6 +116,16 @@ class CommandError(ValueError):
 
 
 # ----------------------------------------------------------------------------- time
+def take_pending(subscription):
+    """The subscription's next message if one is already here (None if not), taken outside
+    the executor. Lockstep traffic comes in bursts (four sensor topics, then the answers), and
+    each executor cycle costs ~0.3 ms: the rest of a burst is taken at once instead. The
+    executor then finds nothing left to take, which it allows."""
+    with subscription.handle:
+        taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+    return None if taken is None else taken[0]
+
+
 def ns_to_stamp(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 

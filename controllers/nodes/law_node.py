@@ -24,7 +24,7 @@ from tethered_net_sim.node_main import StartupError
 from tethered_net_sim.ros_interface import (
     MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM, TOPIC_LAW_STATUS,
     TOPIC_TETHER_STATE, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, MeasurementAssembler,
-    command_message, law_status_values, period_ns, status_message)
+    command_message, law_status_values, period_ns, status_message, take_pending)
 
 from .. import make_law
 from ..config import ControllerConfigError
@@ -144,11 +144,19 @@ class MeasurementNode(Node):
         self._last_tick_ns: int | None = None
 
     def start_listening(self) -> None:
-        for topic in MEASUREMENT_TOPICS:
-            self.create_subscription(_MSG_TYPES[topic], topic,
-                                     lambda msg, t=topic: self._on_part(t, msg), QOS_RELIABLE)
+        self._subs = {topic: self.create_subscription(
+            _MSG_TYPES[topic], topic, lambda msg, t=topic: self._on_part(t, msg), QOS_RELIABLE)
+            for topic in MEASUREMENT_TOPICS}
 
     def _on_part(self, topic: str, msg) -> None:
+        self._take(topic, msg)
+        for other, sub in self._subs.items():     # the rest of the bundle, if already here
+            if other != topic:
+                pending = take_pending(sub)
+                if pending is not None:
+                    self._take(other, pending)
+
+    def _take(self, topic: str, msg) -> None:
         try:
             got = self._assembler.add(topic, msg)
         except ValueError as err:
