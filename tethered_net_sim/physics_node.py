@@ -36,8 +36,8 @@ from controllers import SpoolLimits, WinchCommand
 from .capture import CaptureResult, CaptureRun
 from .node_main import StartupError, run_node
 from .ros_interface import (
-    FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, MEASUREMENT_TOPICS, QOS_CLOCK, QOS_LATCHED,
-    QOS_LATEST, QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
+    FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_CLOCK,
+    QOS_LATCHED, QOS_LATEST, QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
     TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS, TOPIC_MARKERS,
     TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
     TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
@@ -325,8 +325,8 @@ class PhysicsNode(Node):
     # ------------------------------------------------------------------ the loop
     def wait_for_controllers(self, executor) -> bool:
         """Wait (wall time) until the controllers are matched on every topic of the tick."""
-        n_roles = len(self._roles)
-        needs = [(pub, self.recorders + (n_roles if topic in MEASUREMENT_TOPICS else 0))
+        readers = {"law": MEASUREMENT_TOPICS, "keeper": KEEPER_TOPICS}
+        needs = [(pub, self.recorders + sum(topic in readers[r] for r in self._roles))
                  for topic, pub in self._pubs.items()]
         wants = [self._law_status_sub]
         if "keeper" in self._roles:

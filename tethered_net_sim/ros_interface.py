@@ -92,6 +92,10 @@ def stamp_ns_of_cdr(data: bytes) -> int:
 MEASUREMENT_TOPICS = (TOPIC_WINCH_STATE, TOPIC_TETHER_STATE, TOPIC_CHASER_ODOM,
                       TOPIC_CHASER_ACCEL)
 
+# what the station-keeping node reads: the chaser's own navigation solution (its position
+# and time are all the trigger uses; four topics through its executor cost each tick ~1 ms)
+KEEPER_TOPICS = (TOPIC_CHASER_ODOM,)
+
 # Lockstep needs every sample delivered: reliable, and deep enough that a controller busy
 # with one bundle loses none of the next.
 QOS_RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
@@ -230,6 +234,22 @@ def measurement_from_messages(winch: JointState, tether: JointState, odom: Odome
         chaser_position_m=(p.x, p.y, p.z),
         chaser_velocity_m_s=rotate(q, (v.x, v.y, v.z)),
         chaser_acceleration_m_s2=rotate(q, (a.x, a.y, a.z)))
+
+
+def chaser_measurement_from_odom(odom: Odometry) -> Measurement:
+    """A `Measurement` of the chaser alone, from its odometry: time, position and velocity.
+    The winch and tether fields are NaN (empty per tether) and acceleration is NaN, so that a
+    consumer that read them would show it at once (the graph-vs-headless check)."""
+    o = odom.pose.pose.orientation
+    q = (o.x, o.y, o.z, o.w)
+    p = odom.pose.pose.position
+    v = odom.twist.twist.linear
+    nan = math.nan
+    return Measurement(
+        time_s=stamp_to_ns(odom.header.stamp) / 1e9, tether_length_m=(), tether_rate_m_s=(),
+        winch_angle_rad=nan, winch_rate_rad_s=nan, winch_torque_n_m=nan,
+        chaser_position_m=(p.x, p.y, p.z), chaser_velocity_m_s=rotate(q, (v.x, v.y, v.z)),
+        chaser_acceleration_m_s2=(nan, nan, nan))
 
 
 class MeasurementAssembler:

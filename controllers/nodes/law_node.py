@@ -133,10 +133,11 @@ class TunableConfig:
 
 
 class MeasurementNode(Node):
-    """Subscribes to the four sensor topics and calls `on_tick` on each bundle whose stamp
-    is a multiple of ``self.period_ns``; re-sent bundles go to `on_repeat`."""
+    """Subscribes to the sensor topics (``TOPICS``) and calls `on_tick` on each bundle whose
+    stamp is a multiple of ``self.period_ns``; re-sent bundles go to `on_repeat`."""
 
     period_ns: int = 0
+    TOPICS: tuple[str, ...] = MEASUREMENT_TOPICS
 
     def __init__(self, name: str, **node_kwargs):
         super().__init__(name, **node_kwargs)
@@ -146,7 +147,7 @@ class MeasurementNode(Node):
     def start_listening(self) -> None:
         self._subs = {topic: self.create_subscription(
             _MSG_TYPES[topic], topic, lambda msg, t=topic: self._on_part(t, msg), QOS_RELIABLE)
-            for topic in MEASUREMENT_TOPICS}
+            for topic in self.TOPICS}
 
     def _on_part(self, topic: str, msg) -> None:
         self._take(topic, msg)
@@ -156,9 +157,13 @@ class MeasurementNode(Node):
                 if pending is not None:
                     self._take(other, pending)
 
+    def assemble(self, topic: str, msg):
+        """(stamp ns, Measurement) once a bundle is complete, else None."""
+        return self._assembler.add(topic, msg)
+
     def _take(self, topic: str, msg) -> None:
         try:
-            got = self._assembler.add(topic, msg)
+            got = self.assemble(topic, msg)
         except ValueError as err:
             self.get_logger().warning(f"measurement ignored: {err}")
             return

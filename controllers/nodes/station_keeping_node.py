@@ -17,8 +17,10 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from std_srvs.srv import SetBool
 
 from tethered_net_sim.node_main import StartupError, run_node
-from tethered_net_sim.ros_interface import (QOS_RELIABLE, SERVICE_STATION_KEEPING,
-                                            TOPIC_KEEPER_STATUS, period_ns, status_message)
+from tethered_net_sim.ros_interface import (KEEPER_TOPICS, QOS_RELIABLE,
+                                            SERVICE_STATION_KEEPING, TOPIC_KEEPER_STATUS,
+                                            chaser_measurement_from_odom, period_ns,
+                                            stamp_to_ns, status_message)
 
 from .. import make_station_keeping
 from ..config import ControllerConfigError
@@ -26,6 +28,12 @@ from .law_node import MeasurementNode, load_scenario_param
 
 
 class StationKeepingNode(MeasurementNode):
+    # the trigger reads the chaser's position and the time only
+    TOPICS = KEEPER_TOPICS
+
+    def assemble(self, topic: str, msg):
+        return stamp_to_ns(msg.header.stamp), chaser_measurement_from_odom(msg)
+
     def __init__(self, **node_kwargs):
         super().__init__("station_keeping_controller", **node_kwargs)
         scenario = load_scenario_param(self, "gain_scheduled_station_keeping")
