@@ -18,7 +18,8 @@ from sensor_msgs.msg import JointState
 
 from controllers import Measurement, WinchCommand
 from tethered_net_sim.ros_interface import (CommandError, MeasurementAssembler,
-                                            command_message, measurement_messages,
+                                            chaser_measurement_from_odom, command_message,
+                                            measurement_from_messages, measurement_messages,
                                             parse_command, rotate)
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_io import write_capture_outputs
@@ -76,6 +77,24 @@ def test_measurements_round_trip_through_messages():
     # the body frame is the body frame: a rotation by q of the body vector gives world
     body = msgs[2].twist.twist.linear
     assert rotate(q, (body.x, body.y, body.z)) == pytest.approx(m.chaser_velocity_m_s)
+
+
+def test_the_keepers_measurement_is_the_chaser_and_nothing_else():
+    """The station-keeping node reads /chaser/odom alone: time, position and velocity as the
+    full bundle gives them, every other field NaN (so a trigger that read one would show)."""
+    m = Measurement(time_s=7.5, tether_length_m=(40.1, 40.2), tether_rate_m_s=(0.5, 0.5),
+                    winch_angle_rad=-3.0, winch_rate_rad_s=1.25, winch_torque_n_m=0.7,
+                    chaser_position_m=(0.1, -0.2, 2.7), chaser_velocity_m_s=(1e-3, 2e-3, -5e-3),
+                    chaser_acceleration_m_s2=(1e-4, 0.0, -2e-4))
+    q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
+    msgs = measurement_messages(m, 7_500_000_000, q, (0.0, 0.0, 0.01))
+    full = measurement_from_messages(*msgs)
+    chaser = chaser_measurement_from_odom(msgs[2])
+    assert (chaser.time_s, chaser.chaser_position_m, chaser.chaser_velocity_m_s) == (
+        full.time_s, full.chaser_position_m, full.chaser_velocity_m_s)
+    assert chaser.tether_length_m == () and chaser.tether_rate_m_s == ()
+    assert all(math.isnan(v) for v in (chaser.winch_angle_rad, chaser.winch_rate_rad_s,
+                                       chaser.winch_torque_n_m, *chaser.chaser_acceleration_m_s2))
 
 
 # ----------------------------------------------------------------------------- processes

@@ -105,6 +105,7 @@ class _Sampler:
         # the enclosure test costs ~10 ms: once a second of simulated time
         self.enclosure_every = max(1, round(1.0 / sim.scenario.simulation.output_interval_s))
         self.n_samples = 0
+        self._cover_ahead: tuple[int, float] | None = None
         self.columns: dict[str, list[float]] = {}
         self.lengths: list[np.ndarray] = []
 
@@ -145,7 +146,10 @@ class _Sampler:
         self.add("perimeter_far_side_min_m", heights.min())
         cover = math.nan
         if self.n_samples % self.enclosure_every == 0:
-            cover = enclosure_fraction(x, self.triangles, tgt)
+            ahead = self._cover_ahead
+            cover = (ahead[1] if ahead is not None and ahead[0] == sim.step_count
+                     else enclosure_fraction(x, self.triangles, tgt))
+        self._cover_ahead = None
         self.n_samples += 1
         self.add("enclosure_fraction", cover)
         self.add("contacts", sim.ct_out[6])
@@ -155,6 +159,15 @@ class _Sampler:
         for k, axis in enumerate("xyz"):
             self.add(f"target_{axis}_m", tgt[k])
             self.add(f"target_v{axis}_m_s", tvel[k])
+
+    def prepare(self) -> None:
+        """Compute now what the next sample will need of the state alone (the enclosure test,
+        ~10 ms, if it is due), for a caller with time to spare before it: the state does not
+        change until the step, so the value is the one `sample` would compute."""
+        sim = self.sim
+        if self.n_samples % self.enclosure_every == 0:
+            self._cover_ahead = (sim.step_count, enclosure_fraction(
+                sim.x[: sim.net.n_particles], self.triangles, sim.rigid.target_position_m))
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.columns.items()}
@@ -275,6 +288,12 @@ class CaptureRun:
             self.snapshots.append(snapshot(sim))
             self._snap_steps.pop(0)
         return sampled
+
+    def prepare_outputs(self) -> None:
+        """Do ahead of `record_outputs` the part of this step's sample that the laws' answers
+        cannot change (for the ROS node, while it waits for them)."""
+        if self.sim.step_count % self.out_every == 0:
+            self._sampler.prepare()
 
     def last_sample(self) -> dict[str, float]:
         return {k: v[-1] for k, v in self._sampler.columns.items()}

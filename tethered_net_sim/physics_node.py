@@ -53,6 +53,11 @@ except ImportError:  # pragma: no cover - depends on the install
     TFMessage = None
 
 RESEND_S = 0.5          # re-publish a tick's measurements this often while waiting (wall)
+# While awaiting a tick's answers the node polls their subscriptions (an answer is seen within
+# POLL_S; a wait through the executor costs ~0.3 ms of wait-set building per message) and
+# gives the executor a turn every SPIN_EVERY_S for everything else.
+POLL_S = 0.0001
+SPIN_EVERY_S = 0.005
 NODE_NAME = "tethered_net_physics"
 _LIVE = ("lockstep", "real_time_factor", "controller_timeout_s")
 
@@ -363,8 +368,14 @@ class PhysicsNode(Node):
                 self._publish_sensors(ns)
             elif every["clock"] and k % every["clock"] == 0:
                 self._publish_clock(ns)
+            markers_due = self._markers is not None and k % every["marker"] == 0
             if tick:
                 if self.lockstep:
+                    # what does not depend on the answers, done while the controllers work
+                    if markers_due:
+                        self._publish(TOPIC_MARKERS, self._markers.build(ns))
+                        markers_due = False
+                    run.prepare_outputs()
                     self._await_answers(executor, ns, law_due, keeper_due)
                 else:
                     for _ in range(8):
@@ -373,7 +384,7 @@ class PhysicsNode(Node):
                 run.record_tick()
             if run.record_outputs():
                 self._publish_truth(ns)
-            if self._markers is not None and k % every["marker"] == 0:
+            if markers_due:
                 self._publish(TOPIC_MARKERS, self._markers.build(ns))
             if self.real_time_factor > 0.0 and k % every["sensor"] == 0:
                 ahead = wall0 + sim.time_s / self.real_time_factor - time.monotonic()
@@ -420,6 +431,7 @@ class PhysicsNode(Node):
                 executor.spin_once(timeout_sec=0.0)
         start = time.monotonic()
         resend = start + RESEND_S
+        spun = start
         self._awaiting_ns = ns
         while waiting and self.context.ok():
             waiting = [r for r in waiting if not self._has_answer(r, ns)]
@@ -441,18 +453,28 @@ class PhysicsNode(Node):
                 self._publish_sensors(ns)
                 self.tick_resends += 1
                 resend = now + RESEND_S
-            executor.spin_once(timeout_sec=min(0.05, max(0.0, resend - now)))
-            self._take_answers()
+            if self._take_answers():
+                continue
+            if now - spun >= SPIN_EVERY_S:
+                # the executor for the rest (parameters, the station-keeping service)
+                executor.spin_once(timeout_sec=0.0)
+                spun = now
+            else:
+                time.sleep(POLL_S)
 
-    def _take_answers(self) -> None:
-        """The rest of the answers already here, without an executor cycle each."""
+    def _take_answers(self) -> bool:
+        """Take the answers already here, without an executor cycle (~0.3 ms) each; True if
+        any came."""
+        took = False
         for sub, callback in ((self._command_sub, self._on_command),
                               (self._law_status_sub, self._on_law_status),
                               (self._keeper_status_sub, self._on_keeper_status)):
             pending = take_pending(sub)
             while pending is not None:
+                took = True
                 callback(pending)
                 pending = take_pending(sub)
+        return took
 
     def _apply_answers(self, ns: int, law_due: bool, keeper_due: bool) -> None:
         run = self.run
