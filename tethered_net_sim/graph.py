@@ -112,7 +112,7 @@ def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S) -> 
             p.send_signal(sig)
         deadline = time.monotonic() + grace_s
         while time.monotonic() < deadline and any(p.poll() is None for p in alive):
-            time.sleep(0.05)
+            time.sleep(0.01)
 
 
 def _log_tail(path: Path, lines: int = 15) -> str:
@@ -186,7 +186,7 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
                                      + _log_tail(logs / f"{label}.log"))
             if progress is not None:
                 progress()
-            time.sleep(0.1)
+            time.sleep(0.02)
         if physics_proc.returncode != 0:
             raise GraphError(f"physics node exited with {physics_proc.returncode}:\n"
                              + _log_tail(logs / "physics.log"))

@@ -37,10 +37,10 @@ from .capture import CaptureResult, CaptureRun
 from .node_main import StartupError, run_node
 from .ros_interface import (
     FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_CLOCK,
-    QOS_LATCHED, QOS_LATEST, QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM,
-    TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS, TOPIC_MARKERS,
-    TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
-    TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
+    QOS_LATCHED, QOS_LATEST, QOS_RELIABLE, SERVICE_STATION_KEEPING, TOPIC_CHASER_ACCEL,
+    TOPIC_CHASER_ODOM, TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS,
+    TOPIC_MARKERS, TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
+    TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError, RefilledStatus,
     measurement_messages, ns_to_stamp, parse_command, parse_law_status, rotate, stamp_to_ns,
     status_message, status_values, take_pending)
 from .scenario import ScenarioError, load_scenario
@@ -162,6 +162,8 @@ class PhysicsNode(Node):
         self._keeper_status: tuple[int, dict] | None = None
         self._awaiting_ns: int | None = None                  # the tick being waited for
         self._applied_ns = -1
+        self._truth_status = RefilledStatus("capture", "truth",
+                                            "ground truth: no sensor gives these")
         self._command_sub = self.create_subscription(JointState, TOPIC_WINCH_COMMAND,
                                                      self._on_command, QOS_RELIABLE)
         self._law_status_sub = self.create_subscription(
@@ -293,9 +295,7 @@ class PhysicsNode(Node):
         self._publish(TOPIC_CLOCK, Clock(clock=ns_to_stamp(ns)))
 
     def _publish_truth(self, ns: int) -> None:
-        row = self.run.last_sample()
-        self._publish(TOPIC_TRUTH_METRICS, status_message(
-            ns, "capture", "truth", "ground truth: no sensor gives these", row))
+        self._publish(TOPIC_TRUTH_METRICS, self._truth_status.fill(ns, self.run.last_sample()))
         rigid = self.run.sim.rigid
         odom = Odometry()
         odom.header.stamp = ns_to_stamp(ns)

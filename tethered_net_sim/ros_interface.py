@@ -340,6 +340,29 @@ def status_message(stamp_ns: int, node_name: str, hardware_id: str, message: str
     return arr
 
 
+class RefilledStatus:
+    """A `status_message` made once and refilled for every sample of the same keys (the
+    truth row at 20 Hz): half the cost of building it anew. Publish it before the next
+    `fill`, which overwrites it."""
+
+    def __init__(self, node_name: str, hardware_id: str, message: str):
+        self._args = (node_name, hardware_id, message)
+        self._keys: list[str] | None = None
+        self._msg: DiagnosticArray | None = None
+
+    def fill(self, stamp_ns: int, values: dict) -> DiagnosticArray:
+        keys = list(values)
+        if keys != self._keys:
+            self._keys = keys
+            self._msg = status_message(stamp_ns, *self._args, values)
+            return self._msg
+        msg = self._msg
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        for kv, value in zip(msg.status[0].values, values.values()):
+            kv.value = _text(value)
+        return msg
+
+
 def status_values(msg: DiagnosticArray) -> dict[str, str]:
     if not msg.status:
         return {}
