@@ -184,3 +184,23 @@ def test_winch_torque_balances_tension_when_reeling_in(deployed_double):
     assert tension > 0.1
     assert torque > 0.0
     assert torque == pytest.approx(tension * sim.winch_radius_m, rel=1e-6)
+
+
+def test_free_drum_bearing_drag_decays_the_rate_and_is_reported_as_torque():
+    """winch.free_damping_n_m_s (0 for the thesis' drum) is a viscous bearing drag, I dw/dt =
+    -c w with no tether pulling: the rate decays as exp(-c t / I) (implicit Euler at 1 ms:
+    0.2 % slow after two time constants) and the step's torque is -c w."""
+    from _bench import ParticleBench
+
+    bench = ParticleBench(np.zeros((0, 16)), [1.0], 0.01)
+    bench.winch[K.W_INERTIA] = 1.25e-4
+    c = 2.5e-4                                      # c / I = 2 /s
+    bench.winch[K.W_MODE] = K.MODE_FREE
+    bench.winch[K.W_FREE_DAMPING] = c
+    bench.winch[K.W_OMEGA] = -10.0                   # paying out at 10 rad/s
+    for _ in range(1000):
+        bench.step()
+        assert bench.winch[K.W_TORQUE_OUT] == pytest.approx(-c * bench.winch[K.W_OMEGA],
+                                                            rel=1e-9)
+    assert bench.winch[K.W_OMEGA] == pytest.approx(-10.0 * np.exp(-2.0), rel=5e-3)
+    assert bench.winch[K.W_TORQUE_OUT] > 0.0        # drag opposes paying out: reel-in sense

@@ -32,7 +32,8 @@ W_RADIUS = 7        # r_w + r_t
 W_TORQUE_OUT = 8    # step-averaged torque the winch exerts (positive reels in)
 W_TENSION_TORQUE = 9  # last substep's sum of tether tension * R
 W_SATURATED = 10    # fraction of substeps the motor was torque-saturated
-WINCH_FIELDS = 11
+W_FREE_DAMPING = 11  # viscous bearing drag of the free drum [N m s/rad]
+WINCH_FIELDS = 12
 
 MODE_FREE = 0
 MODE_LOCKED = 1
@@ -829,9 +830,14 @@ def xpbd_step(x, v, w, x0,
         tau_applied = 0.0
         kinematic_omega = 0.0
         is_kinematic = False
+        free_drag = 0.0
         if mode == MODE_FREE:
             w_theta = 1.0 / inertia
-            winch[W_THETA] = theta0 + h * omega0
+            # bearing drag, implicit (stable for any value): I (w - w0) / h = -c w before the
+            # tension acts
+            omega_pred = omega0 / (1.0 + h * winch[W_FREE_DAMPING] / inertia)
+            free_drag = inertia * (omega_pred - omega0) / h
+            winch[W_THETA] = theta0 + h * omega_pred
         elif mode == MODE_LOCKED:
             is_kinematic = True
             kinematic_omega = 0.0
@@ -896,7 +902,7 @@ def xpbd_step(x, v, w, x0,
                 tension_torque += -lam_arr[t, i0] * inv_h2 * radius
         winch[W_TENSION_TORQUE] = tension_torque
         if mode == MODE_FREE:
-            torque_acc += 0.0
+            torque_acc += free_drag     # the bearing's drag (0 for the thesis' free drum)
         elif is_kinematic:
             torque_acc += inertia * (winch[W_OMEGA] - omega0) * inv_h + tension_torque
         else:

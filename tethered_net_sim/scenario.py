@@ -334,6 +334,9 @@ class WinchParams(_Validated):
     commanded_rate_rad_s: float = 0.0
     max_torque_n_m: float = _positive(50.0)
     max_rate_rad_s: float = _positive(200.0)
+    # viscous drag of the drum's bearing while it runs free [N m s/rad]: the thesis' free drum
+    # has none (I dw/dt = T (r_w + r_t)); a sensitivity parameter, not a thesis value
+    free_damping_n_m_s: float = _non_negative(0.0)
 
     @property
     def inertia_kg_m2(self) -> float:

@@ -143,6 +143,7 @@ class Simulation:
         self.winch[K.W_TORQUE_MAX] = wp.max_torque_n_m
         self.winch[K.W_OMEGA_MAX] = wp.max_rate_rad_s
         self.winch[K.W_INERTIA] = wp.inertia_kg_m2
+        self.winch[K.W_FREE_DAMPING] = wp.free_damping_n_m_s
         self.winch[K.W_RADIUS] = self.winch_radius_m
 
         k_sec = tp.youngs_modulus_pa * tp.area_m2 / section

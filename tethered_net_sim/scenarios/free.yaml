@@ -51,6 +51,8 @@ winch:                          # winch drum on the chaser (Table 3.1)
   commanded_rate_rad_s: 0.0     # [rad/s] drum rate in velocity mode; positive reels in
   max_torque_n_m: 50.0          # [N m] drive torque limit
   max_rate_rad_s: 200.0         # [rad/s] drum rate limit
+  free_damping_n_m_s: 0.0       # [N m s/rad] bearing drag of the free drum (thesis: none; a
+                                # sensitivity parameter)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
