@@ -65,6 +65,7 @@ THESIS_DEFAULTS = {
         "commanded_rate_rad_s": 0.0,
         "max_torque_n_m": 50.0,
         "max_rate_rad_s": 200.0,
+        "free_damping_n_m_s": 0.0,      # the thesis' free drum has no bearing drag
     },
     "initial_conditions": {
         "corner_mass_speed_m_s": 2.5,
