@@ -55,11 +55,16 @@ def test_commands_round_trip(command):
     assert (parsed.mode, parsed.rate_rad_s) == (command.mode, command.rate_rad_s)
 
 
+def _a_measurement(time_s: float) -> Measurement:
+    return Measurement(time_s=time_s, tether_length_m=(40.1, 40.2), tether_rate_m_s=(0.5, 0.5),
+                       winch_angle_rad=-3.0, winch_rate_rad_s=1.25, winch_torque_n_m=0.7,
+                       chaser_position_m=(0.1, -0.2, 2.7),
+                       chaser_velocity_m_s=(1e-3, 2e-3, -5e-3),
+                       chaser_acceleration_m_s2=(1e-4, 0.0, -2e-4))
+
+
 def test_measurements_round_trip_through_messages():
-    m = Measurement(time_s=12.3, tether_length_m=(40.1, 40.2), tether_rate_m_s=(0.5, 0.5),
-                    winch_angle_rad=-3.0, winch_rate_rad_s=1.25, winch_torque_n_m=0.7,
-                    chaser_position_m=(0.1, -0.2, 2.7), chaser_velocity_m_s=(1e-3, 2e-3, -5e-3),
-                    chaser_acceleration_m_s2=(1e-4, 0.0, -2e-4))
+    m = _a_measurement(12.3)
     q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
     msgs = measurement_messages(m, 12_300_000_000, q, (0.0, 0.0, 0.01))
     asm = MeasurementAssembler()
@@ -82,12 +87,8 @@ def test_measurements_round_trip_through_messages():
 def test_the_keepers_measurement_is_the_chaser_and_nothing_else():
     """The station-keeping node reads /chaser/odom alone: time, position and velocity as the
     full bundle gives them, every other field NaN (so a trigger that read one would show)."""
-    m = Measurement(time_s=7.5, tether_length_m=(40.1, 40.2), tether_rate_m_s=(0.5, 0.5),
-                    winch_angle_rad=-3.0, winch_rate_rad_s=1.25, winch_torque_n_m=0.7,
-                    chaser_position_m=(0.1, -0.2, 2.7), chaser_velocity_m_s=(1e-3, 2e-3, -5e-3),
-                    chaser_acceleration_m_s2=(1e-4, 0.0, -2e-4))
     q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
-    msgs = measurement_messages(m, 7_500_000_000, q, (0.0, 0.0, 0.01))
+    msgs = measurement_messages(_a_measurement(7.5), 7_500_000_000, q, (0.0, 0.0, 0.01))
     full = measurement_from_messages(*msgs)
     chaser = chaser_measurement_from_odom(msgs[2])
     assert (chaser.time_s, chaser.chaser_position_m, chaser.chaser_velocity_m_s) == (
