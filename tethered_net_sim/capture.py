@@ -148,7 +148,7 @@ class _Sampler:
         if self.n_samples % self.enclosure_every == 0:
             ahead = self._cover_ahead
             cover = (ahead[1] if ahead is not None and ahead[0] == sim.step_count
-                     else enclosure_fraction(x, self.triangles, tgt))
+                     else self._enclosure())
         self._cover_ahead = None
         self.n_samples += 1
         self.add("enclosure_fraction", cover)
@@ -164,10 +164,13 @@ class _Sampler:
         """Compute now what the next sample will need of the state alone (the enclosure test,
         ~10 ms, if it is due), for a caller with time to spare before it: the state does not
         change until the step, so the value is the one `sample` would compute."""
-        sim = self.sim
         if self.n_samples % self.enclosure_every == 0:
-            self._cover_ahead = (sim.step_count, enclosure_fraction(
-                sim.x[: sim.net.n_particles], self.triangles, sim.rigid.target_position_m))
+            self._cover_ahead = (self.sim.step_count, self._enclosure())
+
+    def _enclosure(self) -> float:
+        sim = self.sim
+        return enclosure_fraction(sim.x[: sim.net.n_particles], self.triangles,
+                                  sim.rigid.target_position_m)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.columns.items()}

@@ -530,7 +530,7 @@ def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_
     if lam_in == 0.0:
         if rx * rx + ry * ry + rz * rz > lim * lim:
             state[6] = 0.0
-            state[13] = 1e300
+            state[S_DIST] = 1e300
             return lam_in
         d, nx, ny, nz = _target_distance(shapes, tgt, ox, oy, oz, px, py, pz)
         state[S_DIST] = d
@@ -693,7 +693,7 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
             dz = x[p, 2] - oz
             if dx * dx + dy * dy + dz * dz > lim * lim:
                 ct_state[p, 6] = 0.0
-                ct_state[p, 13] = 1e300
+                ct_state[p, S_DIST] = 1e300
                 continue
             if ct_state[p, 6] == 0.0:
                 # clear of the surface by more than this substep's travel (which the swept
@@ -703,7 +703,7 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                 my = x[p, 1] - x0[p, 1]
                 mz = x[p, 2] - x0[p, 2]
                 if lower - np.sqrt(mx * mx + my * my + mz * mz) > radius[p] + _BOUND_MARGIN:
-                    ct_state[p, 13] = lower
+                    ct_state[p, S_DIST] = lower
                     continue
         ct_lam[p] = _contact_response(x, x0, w, p, p, 1.0, 0.0, radius[p], shapes, tgt,
                                       contact, ct_lam[p], ct_state[p], out, h, t_sub,
@@ -717,8 +717,8 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                 # the distance to the target changes no faster than the point moves: the
                 # middle can touch only if an end is within half the span of the surface
                 # (ends tested this substep; the anchor, never tested, is far)
-                da = ct_state[a, 13] if w[a] > 0.0 else 1e300
-                db = ct_state[b, 13] if w[b] > 0.0 else 1e300
+                da = ct_state[a, S_DIST] if w[a] > 0.0 else 1e300
+                db = ct_state[b, S_DIST] if w[b] > 0.0 else 1e300
                 dx = x[b, 0] - x[a, 0]
                 dy = x[b, 1] - x[a, 1]
                 dz = x[b, 2] - x[a, 2]
@@ -794,10 +794,7 @@ def xpbd_step(x, v, w, x0,
     # scratch for the cable solve, sized by the longest chain now (not by the chains'
     # capacity, which is sized for the whole run: zeroing that each step cost more than the
     # net's solve)
-    longest = 2
-    for t in range(n_t):
-        if ch_n[t] > longest:
-            longest = ch_n[t]
+    longest = _longest_chain(ch_n)
     u = np.empty((longest, 3))
     work_f = np.empty((8, longest))
     work_i = np.empty((2, longest), dtype=np.int64)
@@ -923,6 +920,16 @@ def xpbd_step(x, v, w, x0,
 
 
 @njit(cache=True)
+def _longest_chain(ch_n):
+    """Entries in the longest tether chain (at least 2): the size of per-chain scratch."""
+    longest = 2
+    for t in range(ch_n.shape[0]):
+        if ch_n[t] > longest:
+            longest = ch_n[t]
+    return longest
+
+
+@njit(cache=True)
 def _span_length(x, p, q):
     return np.sqrt((x[q, 0] - x[p, 0]) ** 2 + (x[q, 1] - x[p, 1]) ** 2
                    + (x[q, 2] - x[p, 2]) ** 2)
@@ -949,11 +956,7 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
     m_sec = cable[C_MASS]
     n_t = ch_pt.shape[0]
     cap = ch_pt.shape[1]
-    longest = 2
-    for t in range(n_t):
-        if ch_n[t] > longest:
-            longest = ch_n[t]
-    lengths = np.empty(longest)
+    lengths = np.empty(_longest_chain(ch_n))
     for t in range(n_t):
         n = ch_n[t]
         if n < 2:
