@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import dataclasses
 import json
 import math
 import os
@@ -17,10 +18,11 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from controllers import Measurement, WinchCommand
-from tethered_net_sim.ros_interface import (CommandError, MeasurementAssembler,
-                                            chaser_measurement_from_odom, command_message,
-                                            measurement_from_messages, measurement_messages,
-                                            parse_command, rotate)
+from tethered_net_sim.ros_interface import (CommandError, MeasurementAssembler, RefilledStatus,
+                                            SensorMessages, chaser_measurement_from_odom,
+                                            command_message, measurement_from_messages,
+                                            measurement_messages, parse_command, rotate,
+                                            status_message)
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_io import write_capture_outputs
 from tethered_net_sim.graph import DomainLease, compare_runs, graph_nodes, run_graph
@@ -68,9 +70,15 @@ def test_measurements_round_trip_through_messages():
     q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
     msgs = measurement_messages(m, 12_300_000_000, q, (0.0, 0.0, 0.01))
     asm = MeasurementAssembler()
-    out = [asm.add(t, msg) for t, msg in zip(("/winch/joint_states", "/tether/joint_states",
-                                              "/chaser/odom", "/chaser/accel"), msgs)]
+    assert not asm.incomplete
+    out, incomplete = [], []
+    for t, msg in zip(("/winch/joint_states", "/tether/joint_states", "/chaser/odom",
+                       "/chaser/accel"), msgs):
+        out.append(asm.add(t, msg))
+        incomplete.append(asm.incomplete)
     assert out[:3] == [None, None, None]
+    # what the law node's burst read polls on: a bundle begun and not yet whole
+    assert incomplete == [True, True, True, False]
     ns, back = out[3]
     assert ns == 12_300_000_000 and back.time_s == m.time_s
     # scalars and positions travel as float64: exact
@@ -96,6 +104,31 @@ def test_the_keepers_measurement_is_the_chaser_and_nothing_else():
     assert chaser.tether_length_m == () and chaser.tether_rate_m_s == ()
     assert all(math.isnan(v) for v in (chaser.winch_angle_rad, chaser.winch_rate_rad_s,
                                        chaser.winch_torque_n_m, *chaser.chaser_acceleration_m_s2))
+
+
+def test_refilled_messages_equal_freshly_made_ones():
+    """The physics node and the law node refill one set of messages per topic; a refill must
+    leave nothing of the previous sample (other stamp, values, tether count, keys, text)."""
+    q1 = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
+    q2 = (0.0, 0.0, math.sin(0.2), math.cos(0.2))
+    m2 = dataclasses.replace(_a_measurement(7.5), tether_length_m=(33.0,),
+                             tether_rate_m_s=(-0.25,), winch_torque_n_m=-1.5,
+                             chaser_acceleration_m_s2=(3e-4, 1e-4, 0.0))
+    refilled = SensorMessages()
+    refilled.fill(_a_measurement(12.3), 12_300_000_000, q1, (0.0, 0.0, 0.01))
+    again = refilled.fill(m2, 7_500_000_000, q2, (0.01, 0.0, 0.0))
+    fresh = SensorMessages().fill(m2, 7_500_000_000, q2, (0.01, 0.0, 0.0))
+    assert all(a == b for a, b in zip(again, fresh))
+    assert list(again[1].name) == ["tether_1"]
+
+    status = RefilledStatus("node", "winch", "first")
+    status.fill(1_000, {"phase": "deploy", "rate_rad_s": 1.0}, message="deploy")
+    assert status.fill(2_000, {"phase": "close", "rate_rad_s": 0.1 + 0.2},
+                       message="close") == status_message(
+        2_000, "node", "winch", "close", {"phase": "close", "rate_rad_s": 0.1 + 0.2})
+    # other keys (a law's state grows a field): made anew, still equal
+    assert status.fill(3_000, {"phase": "close", "stage": "b"}) == status_message(
+        3_000, "node", "winch", "close", {"phase": "close", "stage": "b"})
 
 
 # ----------------------------------------------------------------------------- processes

@@ -364,3 +364,12 @@ def run_capture(scenario: Scenario, *, duration_s: float | None = None,
             if progress is not None and run.step_index % progress_every == 0:
                 progress(run.sim.time_s, run.duration_s)
         return run.result()
+
+
+def warm_kernels(scenario: Scenario, steps: int = 2) -> None:
+    """Load the compiled kernels (numba's on-disk cache, ~0.35 s) by stepping a throwaway
+    run of ``scenario``, so that the first real step does not pay it. The physics node calls
+    it while DDS discovery, which needs no Python, runs in the background."""
+    with CaptureRun(scenario, duration_s=steps * scenario.simulation.time_step_s) as run:
+        while run.advance():
+            pass

@@ -33,7 +33,7 @@ from visualization_msgs.msg import MarkerArray
 
 from controllers import SpoolLimits, WinchCommand
 
-from .capture import CaptureResult, CaptureRun
+from .capture import CaptureResult, CaptureRun, warm_kernels
 from .node_main import StartupError, run_node
 from .ros_interface import (
     FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_CLOCK,
@@ -41,8 +41,8 @@ from .ros_interface import (
     TOPIC_CHASER_ODOM, TOPIC_CHASER_POSE, TOPIC_CLOCK, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS,
     TOPIC_MARKERS, TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
     TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError, RefilledStatus,
-    measurement_messages, ns_to_stamp, parse_command, parse_law_status, rotate, stamp_to_ns,
-    status_message, status_values, take_pending)
+    SensorMessages, fill_odometry, ns_to_stamp, parse_command, parse_law_status,
+    stamp_to_ns, status_message, status_values, take_pending)
 from .scenario import ScenarioError, load_scenario
 from .target_model import TargetModelError
 
@@ -164,6 +164,14 @@ class PhysicsNode(Node):
         self._applied_ns = -1
         self._truth_status = RefilledStatus("capture", "truth",
                                             "ground truth: no sensor gives these")
+        # messages made once and refilled for every sample (making one costs more)
+        self._sensor_msgs = SensorMessages()
+        self._pose = PoseStamped(header=self._sensor_msgs.odom.header,
+                                 pose=self._sensor_msgs.odom.pose.pose)
+        self._clock = Clock()
+        self._target_odom = Odometry()
+        self._target_odom.header.frame_id = FRAME_WORLD
+        self._target_odom.child_frame_id = FRAME_TARGET
         self._command_sub = self.create_subscription(JointState, TOPIC_WINCH_COMMAND,
                                                      self._on_command, QOS_RELIABLE)
         self._law_status_sub = self.create_subscription(
@@ -261,14 +269,11 @@ class PhysicsNode(Node):
         rigid = run.sim.rigid
         m = run.measure()
         q = tuple(float(v) for v in rigid.orientation_xyzw)
-        msgs = measurement_messages(m, ns, q, tuple(float(v) for v in
-                                                    rigid.angular_velocity_rad_s))
+        msgs = self._sensor_msgs.fill(m, ns, q, tuple(float(v) for v in
+                                                      rigid.angular_velocity_rad_s))
         for topic, msg in zip(MEASUREMENT_TOPICS, msgs):
             self._publish(topic, msg)
-        pose = PoseStamped()
-        pose.header = msgs[2].header
-        pose.pose = msgs[2].pose.pose
-        self._publish(TOPIC_CHASER_POSE, pose)
+        self._publish(TOPIC_CHASER_POSE, self._pose)     # shares the odometry's header, pose
         if TOPIC_TF in self._pubs:
             self._publish_tf(ns, msgs[2])
 
@@ -292,28 +297,17 @@ class PhysicsNode(Node):
         self._publish(TOPIC_TF, TFMessage(transforms=[chaser, target]))
 
     def _publish_clock(self, ns: int) -> None:
-        self._publish(TOPIC_CLOCK, Clock(clock=ns_to_stamp(ns)))
+        self._clock.clock.sec, self._clock.clock.nanosec = divmod(ns, 1_000_000_000)
+        self._publish(TOPIC_CLOCK, self._clock)
 
     def _publish_truth(self, ns: int) -> None:
         self._publish(TOPIC_TRUTH_METRICS, self._truth_status.fill(ns, self.run.last_sample()))
         rigid = self.run.sim.rigid
-        odom = Odometry()
-        odom.header.stamp = ns_to_stamp(ns)
-        odom.header.frame_id = FRAME_WORLD
-        odom.child_frame_id = FRAME_TARGET
-        pos = odom.pose.pose.position
-        pos.x, pos.y, pos.z = (float(v) for v in rigid.target_position_m)
-        o = odom.pose.pose.orientation
-        q = tuple(float(v) for v in rigid.target_orientation_xyzw)
-        o.x, o.y, o.z, o.w = q
-        lin = odom.twist.twist.linear
-        lin.x, lin.y, lin.z = rotate(q, tuple(float(v) for v in rigid.target_velocity_m_s),
-                                     inverse=True)
-        ang = odom.twist.twist.angular
-        ang.x, ang.y, ang.z = rotate(q, tuple(float(v) for v in
-                                              rigid.target_angular_velocity_rad_s),
-                                     inverse=True)
-        self._publish(TOPIC_TRUTH_TARGET_ODOM, odom)
+        self._publish(TOPIC_TRUTH_TARGET_ODOM, fill_odometry(
+            self._target_odom, ns, tuple(float(v) for v in rigid.target_position_m),
+            tuple(float(v) for v in rigid.target_orientation_xyzw),
+            tuple(float(v) for v in rigid.target_velocity_m_s),
+            tuple(float(v) for v in rigid.target_angular_velocity_rad_s)))
 
     def _publish_verdicts(self, result: CaptureResult) -> None:
         arr = DiagnosticArray()
@@ -364,8 +358,8 @@ class PhysicsNode(Node):
             if tick or k % every["sensor"] == 0:
                 if not self.context.ok():   # (asked here, not every step: it costs 8 us)
                     break
-                self._publish_clock(ns)
                 self._publish_sensors(ns)
+                self._publish_clock(ns)
             elif every["clock"] and k % every["clock"] == 0:
                 self._publish_clock(ns)
             markers_due = self._markers is not None and k % every["marker"] == 0
@@ -545,6 +539,7 @@ def main(args=None) -> int:
     def body(node: PhysicsNode) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        warm_kernels(node.scenario)     # while discovery matches the controllers
         node.wait_for_controllers(executor)
         node.run_to_end(executor)
 

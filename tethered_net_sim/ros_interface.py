@@ -172,41 +172,69 @@ def measurement_messages(m: Measurement, stamp_ns: int,
     Odometry follows REP 105: pose in ``world``, twist in the body frame ``chaser``; the
     acceleration is body-frame too, as an IMU would give it.
     """
-    stamp = ns_to_stamp(stamp_ns)
-    winch = JointState()
-    winch.header.stamp = stamp
-    winch.header.frame_id = FRAME_CHASER
-    winch.name = [WINCH_JOINT]
-    winch.position = [m.winch_angle_rad]
-    winch.velocity = [m.winch_rate_rad_s]
-    winch.effort = [m.winch_torque_n_m]
+    return SensorMessages().fill(m, stamp_ns, orientation_xyzw, angular_velocity_rad_s)
 
-    tether = JointState()
-    tether.header.stamp = stamp
-    tether.header.frame_id = FRAME_CHASER
-    tether.name = tether_names(len(m.tether_length_m))
-    tether.position = list(m.tether_length_m)
-    tether.velocity = list(m.tether_rate_m_s)
 
-    odom = Odometry()
-    odom.header.stamp = stamp
-    odom.header.frame_id = FRAME_WORLD
-    odom.child_frame_id = FRAME_CHASER
+def set_stamp(header, stamp_ns: int) -> None:
+    header.stamp.sec = stamp_ns // 1_000_000_000
+    header.stamp.nanosec = stamp_ns % 1_000_000_000
+
+
+def fill_odometry(odom: Odometry, stamp_ns: int, position_m, orientation_xyzw,
+                  velocity_m_s, angular_velocity_rad_s) -> Odometry:
+    """Pose in the parent frame, twist (given in world) in the body frame (REP 105)."""
+    set_stamp(odom.header, stamp_ns)
     p = odom.pose.pose.position
-    p.x, p.y, p.z = m.chaser_position_m
+    p.x, p.y, p.z = position_m
     o = odom.pose.pose.orientation
     o.x, o.y, o.z, o.w = orientation_xyzw
     lin = odom.twist.twist.linear
-    lin.x, lin.y, lin.z = rotate(orientation_xyzw, m.chaser_velocity_m_s, inverse=True)
+    lin.x, lin.y, lin.z = rotate(orientation_xyzw, velocity_m_s, inverse=True)
     ang = odom.twist.twist.angular
     ang.x, ang.y, ang.z = rotate(orientation_xyzw, angular_velocity_rad_s, inverse=True)
+    return odom
 
-    accel = AccelStamped()
-    accel.header.stamp = stamp
-    accel.header.frame_id = FRAME_CHASER
-    a = accel.accel.linear
-    a.x, a.y, a.z = rotate(orientation_xyzw, m.chaser_acceleration_m_s2, inverse=True)
-    return winch, tether, odom, accel
+
+class SensorMessages:
+    """The four sensor messages, made once and refilled for every sample: a new Odometry
+    costs ~95 us (its two covariance arrays), a refill ~10. Publish them before the next
+    `fill`, which overwrites them."""
+
+    def __init__(self):
+        self.winch = JointState()
+        self.winch.header.frame_id = FRAME_CHASER
+        self.winch.name = [WINCH_JOINT]
+        self.tether = JointState()
+        self.tether.header.frame_id = FRAME_CHASER
+        self.odom = Odometry()
+        self.odom.header.frame_id = FRAME_WORLD
+        self.odom.child_frame_id = FRAME_CHASER
+        self.accel = AccelStamped()
+        self.accel.header.frame_id = FRAME_CHASER
+
+    def fill(self, m: Measurement, stamp_ns: int,
+             orientation_xyzw: tuple[float, float, float, float],
+             angular_velocity_rad_s: tuple[float, float, float]
+             ) -> tuple[JointState, JointState, Odometry, AccelStamped]:
+        winch, tether, accel = self.winch, self.tether, self.accel
+        set_stamp(winch.header, stamp_ns)
+        winch.position = [m.winch_angle_rad]
+        winch.velocity = [m.winch_rate_rad_s]
+        winch.effort = [m.winch_torque_n_m]
+
+        set_stamp(tether.header, stamp_ns)
+        if len(tether.name) != len(m.tether_length_m):
+            tether.name = tether_names(len(m.tether_length_m))
+        tether.position = list(m.tether_length_m)
+        tether.velocity = list(m.tether_rate_m_s)
+
+        fill_odometry(self.odom, stamp_ns, m.chaser_position_m, orientation_xyzw,
+                      m.chaser_velocity_m_s, angular_velocity_rad_s)
+
+        set_stamp(accel.header, stamp_ns)
+        a = accel.accel.linear
+        a.x, a.y, a.z = rotate(orientation_xyzw, m.chaser_acceleration_m_s2, inverse=True)
+        return winch, tether, self.odom, accel
 
 
 def measurement_from_messages(winch: JointState, tether: JointState, odom: Odometry,
@@ -269,6 +297,11 @@ class MeasurementAssembler:
         for old in [k for k in self._parts if k < ns]:
             del self._parts[old]
         return ns, measurement_from_messages(*(parts[t] for t in MEASUREMENT_TOPICS))
+
+    @property
+    def incomplete(self) -> bool:
+        """A bundle has some of its parts but not all."""
+        return bool(self._parts)
 
 
 # ----------------------------------------------------------------------------- commands
@@ -350,15 +383,21 @@ class RefilledStatus:
         self._keys: list[str] | None = None
         self._msg: DiagnosticArray | None = None
 
-    def fill(self, stamp_ns: int, values: dict) -> DiagnosticArray:
+    def fill(self, stamp_ns: int, values: dict, message: str | None = None) -> DiagnosticArray:
+        """``message``: the status' message text, if it changes (else the one given first)."""
+        if message is not None:
+            self._args = (self._args[0], self._args[1], message)
         keys = list(values)
         if keys != self._keys:
             self._keys = keys
             self._msg = status_message(stamp_ns, *self._args, values)
             return self._msg
         msg = self._msg
-        msg.header.stamp = ns_to_stamp(stamp_ns)
-        for kv, value in zip(msg.status[0].values, values.values()):
+        set_stamp(msg.header, stamp_ns)
+        status = msg.status[0]
+        if status.message != self._args[2]:
+            status.message = self._args[2]
+        for kv, value in zip(status.values, values.values()):
             kv.value = _text(value)
         return msg
 

@@ -10,6 +10,7 @@ law has state, so it must not be stepped twice for one tick.
 from __future__ import annotations
 
 import dataclasses
+import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -24,10 +25,14 @@ from tethered_net_sim.node_main import StartupError
 from tethered_net_sim.ros_interface import (
     MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_CHASER_ACCEL, TOPIC_CHASER_ODOM, TOPIC_LAW_STATUS,
     TOPIC_TETHER_STATE, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, MeasurementAssembler,
-    command_message, law_status_values, period_ns, status_message, take_pending)
+    RefilledStatus, command_message, law_status_values, period_ns, take_pending)
 
 from .. import make_law
 from ..config import ControllerConfigError
+
+# how long a node polls for the rest of a bundle once one part is in, and how often
+BURST_WAIT_S = 0.002
+BURST_POLL_S = 0.00005
 
 _MSG_TYPES = {TOPIC_WINCH_STATE: JointState, TOPIC_TETHER_STATE: JointState,
               TOPIC_CHASER_ODOM: Odometry, TOPIC_CHASER_ACCEL: AccelStamped}
@@ -151,15 +156,29 @@ class MeasurementNode(Node):
 
     def _on_part(self, topic: str, msg) -> None:
         self._take(topic, msg)
-        for other, sub in self._subs.items():     # the rest of the bundle, if already here
-            if other != topic:
+        # The physics node sends a bundle's parts back to back: the rest is microseconds
+        # behind the first, and an executor cycle per part would cost ~0.3 ms each.
+        deadline = None
+        while True:
+            for other, sub in self._subs.items():
                 pending = take_pending(sub)
                 if pending is not None:
                     self._take(other, pending)
+            if not self.bundle_incomplete():
+                return
+            now = time.monotonic()
+            if deadline is None:
+                deadline = now + BURST_WAIT_S
+            elif now > deadline:    # a part lost or late: the executor will bring it
+                return
+            time.sleep(BURST_POLL_S)
 
     def assemble(self, topic: str, msg):
         """(stamp ns, Measurement) once a bundle is complete, else None."""
         return self._assembler.add(topic, msg)
+
+    def bundle_incomplete(self) -> bool:
+        return self._assembler.incomplete
 
     def _take(self, topic: str, msg) -> None:
         try:
@@ -221,6 +240,7 @@ class WinchLawNode(MeasurementNode):
         self._status_pub = self.create_publisher(DiagnosticArray, TOPIC_LAW_STATUS,
                                                  QOS_RELIABLE)
         self._answer: tuple | None = None
+        self._status = RefilledStatus(self.get_name(), "winch", "")
         self.start_listening()
         self.get_logger().info(f"law {self.law_name!r} of scenario {scenario.name!r}, every "
                                f"{self.law.period_s} s of sim time")
@@ -229,8 +249,8 @@ class WinchLawNode(MeasurementNode):
         command = self.law.update(m)
         state = self.law.state()
         self._answer = (command_message(command, ns),
-                        status_message(ns, self.get_name(), "winch", command.phase,
-                                       law_status_values(command, state)))
+                        self._status.fill(ns, law_status_values(command, state),
+                                          message=command.phase))
         self._publish_answer()
 
     def on_repeat(self, ns: int) -> None:
