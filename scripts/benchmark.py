@@ -103,7 +103,8 @@ def main() -> None:
             print(f"{name:<{width}} {h:>13.2f} {g:>10.2f} {statistics.median(physics):>17.2f} "
                   f"{g / h:>17.3f} {r:>15.2f} {r / g:>17.3f}", flush=True)
             print(f"  headless {', '.join(f'{w:.2f}' for w in headless)}; graph "
-                  f"{', '.join(f'{w:.2f}' for w in graph)}; recorded "
+                  f"{', '.join(f'{w:.2f}' for w in graph)} (physics node "
+                  f"{', '.join(f'{w:.2f}' for w in physics)}); recorded "
                   f"{', '.join(f'{w:.2f}' for w in recorded)}", flush=True)
             from tethered_net_sim.bag_reader import open_bag
 

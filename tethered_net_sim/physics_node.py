@@ -58,6 +58,7 @@ RESEND_S = 0.5          # re-publish a tick's measurements this often while wait
 # gives the executor a turn every SPIN_EVERY_S for everything else.
 POLL_S = 0.0001
 SPIN_EVERY_S = 0.005
+ACK_TIMEOUT_S = 5.0     # wall time the node waits at the end for its readers' acknowledgements
 NODE_NAME = "tethered_net_physics"
 _LIVE = ("lockstep", "real_time_factor", "controller_timeout_s")
 
@@ -330,11 +331,14 @@ class PhysicsNode(Node):
         wants = [self._law_status_sub]
         if "keeper" in self._roles:
             wants.append(self._keeper_status_sub)
-        deadline = time.monotonic() + self.startup_timeout_s
+        start = time.monotonic()
+        deadline = start + self.startup_timeout_s
         while self.context.ok():
             ready = (all(pub.get_subscription_count() >= n for pub, n in needs)
                      and all(sub.get_publisher_count() >= 1 for sub in wants))
             if ready:
+                self.get_logger().info(f"controllers matched after "
+                                       f"{time.monotonic() - start:.2f} s: stepping")
                 return True
             if time.monotonic() > deadline:
                 self.get_logger().warning(
@@ -392,8 +396,10 @@ class PhysicsNode(Node):
         self._publish_verdicts(self.result)
         self._publish_clock(sim.time_ns)
         # nothing sent may be lost when the process ends: wait for the readers' acks
-        for pub in self._pubs.values():
-            pub.wait_for_all_acked(Duration(seconds=5.0))
+        for topic, pub in self._pubs.items():
+            if not pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S)):
+                self.get_logger().warning(f"{topic}: not every reader acknowledged the last "
+                                          f"messages within {ACK_TIMEOUT_S} s")
         if self.output_dir:
             from .capture_io import write_capture_outputs
 
