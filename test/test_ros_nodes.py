@@ -350,3 +350,48 @@ def test_a_stray_command_does_not_displace_the_answer_of_the_tick(ros):
     physics.lockstep = False
     physics._on_command(command(99, 0, 5.0))
     assert physics._command[1].rate_rad_s == 5.0
+
+
+def test_a_bundle_with_a_part_missing_waits_for_it_without_blocking_the_node(ros):
+    """The law node polls briefly for the rest of a sensor bundle. A part that does not come
+    gets no answer and must not hold the node (it returns to its executor after
+    BURST_WAIT_S); the part arriving later completes the bundle, which is then answered."""
+    from controllers.nodes.law_node import BURST_WAIT_S
+    from tethered_net_sim.ros_interface import (MEASUREMENT_TOPICS, QOS_RELIABLE,
+                                                SensorMessages)
+
+    executor, add = ros
+    law = add(OpenLoopNode(**params(scenario="open_loop")))
+    source = add(rclpy.create_node("sensor_source"))
+    answers = []
+    source.create_subscription(JointState, TOPIC_WINCH_COMMAND,
+                               lambda msg: answers.append(stamp_to_ns(msg.header.stamp)),
+                               QOS_RELIABLE)
+    kinds = (JointState, JointState, Odometry, AccelStamped)
+    pubs = [source.create_publisher(k, t, QOS_RELIABLE)
+            for k, t in zip(kinds, MEASUREMENT_TOPICS)]
+    deadline = time.monotonic() + 10.0
+    while (any(p.get_subscription_count() < 1 for p in pubs)
+           or law._command_pub.get_subscription_count() < 1) and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    from controllers import Measurement
+    measurement = Measurement(time_s=0.0, tether_length_m=(2.0, 2.0), tether_rate_m_s=(0.0, 0.0),
+                              winch_angle_rad=0.0, winch_rate_rad_s=0.0, winch_torque_n_m=0.0,
+                              chaser_position_m=(0.0, 0.0, 0.0),
+                              chaser_velocity_m_s=(0.0, 0.0, 0.0),
+                              chaser_acceleration_m_s2=(0.0, 0.0, 0.0))
+    msgs = SensorMessages().fill(measurement, 0, (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+    for pub, msg in zip(pubs[:3], msgs[:3]):        # the acceleration part never comes (yet)
+        pub.publish(msg)
+    start = time.monotonic()
+    longest = 0.0
+    while time.monotonic() - start < 0.5:
+        t0 = time.monotonic()
+        executor.spin_once(timeout_sec=0.01)
+        longest = max(longest, time.monotonic() - t0)
+    assert answers == []
+    # the executor got control back after the brief poll, cycle after cycle
+    assert longest < BURST_WAIT_S + 0.1
+    pubs[3].publish(msgs[3])
+    drain(executor, 0.5)
+    assert answers == [0]
