@@ -58,6 +58,9 @@ def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[
             result = run_capture(scenario)
             headless.append(time.perf_counter() - t0)
             run = run_graph(scenario, Path(tmp) / f"graph{i}")
+            if run.forced_stops:
+                print(f"  graph run {i}: nodes that needed more than SIGINT to stop: "
+                      f"{run.forced_stops}", flush=True)
             graph.append(run.wall_time_s)
             physics.append(run.report["wall_time_s"])
             write_capture_outputs(result, Path(tmp) / f"headless{i}", plots=False)

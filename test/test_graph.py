@@ -312,3 +312,25 @@ def test_ctrl_c_or_sigterm_stops_every_node_of_the_graph(tmp_path, sig, code, wo
     from tethered_net_sim.bag_reader import open_bag
 
     assert open_bag(tmp_path / "pd.mcap").complete     # the recorder closed its file
+
+
+def test_nodes_that_hang_on_sigint_are_ended_and_named():
+    """`run_graph` stops its nodes with SIGINT, then SIGTERM, then SIGKILL; a node that needed
+    more than SIGINT is reported by label with the signal that ended it (`tnet graph` warns)."""
+    from tethered_net_sim.graph import _stop
+
+    ignore = {"clean": "pass", "ignores_int": "signal.signal(signal.SIGINT, signal.SIG_IGN)",
+              "ignores_both": "signal.signal(signal.SIGINT, signal.SIG_IGN); "
+                              "signal.signal(signal.SIGTERM, signal.SIG_IGN)"}
+    procs = {label: subprocess.Popen(
+        [sys.executable, "-c", f"import signal, sys, time; {code}; print('ready', flush=True);"
+                               " time.sleep(60)"], stdout=subprocess.PIPE, text=True)
+        for label, code in ignore.items()}
+    for p in procs.values():
+        assert p.stdout.readline().strip() == "ready"
+    forced = _stop(procs, grace_s=0.5)
+    assert forced == {"ignores_int": "SIGTERM", "ignores_both": "SIGKILL"}
+    assert procs["clean"].returncode != 0 and procs["ignores_int"].returncode == -signal.SIGTERM
+    assert procs["ignores_both"].returncode == -signal.SIGKILL
+    for p in procs.values():
+        p.stdout.close()

@@ -179,7 +179,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
-    from .graph import GraphError, compare_runs, run_graph
+    from .graph import STOP_GRACE_S, GraphError, compare_runs, run_graph
 
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
@@ -215,7 +215,12 @@ def cmd_graph(args: argparse.Namespace) -> int:
             return 1
         report = {**run.report, "graph_wall_time_s": run.wall_time_s,
                   "ros_domain_id": run.domain_id,
-                  "bag": None if run.bag_path is None else str(run.bag_path)}
+                  "bag": None if run.bag_path is None else str(run.bag_path),
+                  "forced_stops": run.forced_stops}
+        for label, sig in run.forced_stops.items():
+            print(f"tnet: warning: {scenario.name}: node {label} did not stop on SIGINT "
+                  f"within {STOP_GRACE_S:g} s and was ended with {sig} (its log: "
+                  f"{run_dir}/logs/{label}.log)", file=sys.stderr)
         if args.check_headless:
             from .capture import run_capture
             from .capture_io import write_capture_outputs

@@ -101,18 +101,26 @@ class GraphRun:
     out_dir: Path
     exit_codes: dict[str, int | None] = field(default_factory=dict)
     bag_path: Path | None = None
+    # nodes that did not stop on SIGINT within STOP_GRACE_S: the signal that ended them
+    forced_stops: dict[str, str] = field(default_factory=dict)
 
 
-def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S) -> None:
+def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S) -> dict[str, str]:
+    """SIGINT to every node still running, then SIGTERM and SIGKILL to those that hang;
+    returns {label: signal name} for the nodes that needed more than SIGINT."""
+    forced: dict[str, str] = {}
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        alive = [p for p in procs.values() if p.poll() is None]
+        alive = {label: p for label, p in procs.items() if p.poll() is None}
         if not alive:
-            return
-        for p in alive:
+            break
+        for label, p in alive.items():
             p.send_signal(sig)
+            if sig != signal.SIGINT:
+                forced[label] = sig.name
         deadline = time.monotonic() + grace_s
-        while time.monotonic() < deadline and any(p.poll() is None for p in alive):
+        while time.monotonic() < deadline and any(p.poll() is None for p in alive.values()):
             time.sleep(0.01)
+    return forced
 
 
 def _log_tail(path: Path, lines: int = 15) -> str:
@@ -191,7 +199,7 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
             raise GraphError(f"physics node exited with {physics_proc.returncode}:\n"
                              + _log_tail(logs / "physics.log"))
     finally:
-        _stop(procs)
+        forced = _stop(procs)
         for f in files:
             f.close()
         lease.release()
@@ -206,7 +214,7 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
     return GraphRun(report=json.loads(report_path.read_text()), wall_time_s=wall,
                     domain_id=lease.domain_id, out_dir=out_dir,
                     exit_codes={k: p.returncode for k, p in procs.items()},
-                    bag_path=bag_path)
+                    bag_path=bag_path, forced_stops=forced)
 
 
 def compare_runs(a_dir: Path, b_dir: Path) -> list[str]:
