@@ -137,6 +137,12 @@ def test_topics_types_and_sim_time_stamps(ros):
     assert list(got["/tether/joint_states"][-1].name) == ["tether_1", "tether_2"]
     assert got["/chaser/odom"][0].header.frame_id == "world"
     assert got["/chaser/odom"][0].child_frame_id == "chaser"
+    # the pose is the odometry's, sample by sample (the node refills one set of messages)
+    assert all(p.pose == o.pose.pose and p.header == o.header
+               for p, o in zip(got["/chaser/pose"], got["/chaser/odom"]))
+    target = got["/truth/target/odom"]
+    assert [stamp_to_ns(m.header.stamp) for m in target] == stamps
+    assert (target[-1].header.frame_id, target[-1].child_frame_id) == ("world", "target")
     assert len(got["/net/markers"]) == 3     # t = 0, 0.5, 1.0 (marker_period_s 0.5)
     net = got["/net/markers"][0].markers[0]
     assert net.ns == "net" and len(net.points) == 2 * len(result.thread_nodes)
