@@ -42,7 +42,7 @@ from .ros_interface import (
     TOPIC_MARKERS, TOPIC_TETHER_STATE, TOPIC_TF, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_TARGET_ODOM,
     TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError, RefilledStatus,
     SensorMessages, fill_odometry, ns_to_stamp, parse_command, parse_law_status,
-    stamp_to_ns, status_message, status_values, take_pending)
+    set_time, stamp_to_ns, status_message, status_values, take_pending)
 from .scenario import ScenarioError, load_scenario
 from .target_model import TargetModelError
 
@@ -298,7 +298,7 @@ class PhysicsNode(Node):
         self._publish(TOPIC_TF, TFMessage(transforms=[chaser, target]))
 
     def _publish_clock(self, ns: int) -> None:
-        self._clock.clock.sec, self._clock.clock.nanosec = divmod(ns, 1_000_000_000)
+        set_time(self._clock.clock, ns)
         self._publish(TOPIC_CLOCK, self._clock)
 
     def _publish_truth(self, ns: int) -> None:

@@ -130,8 +130,15 @@ def take_pending(subscription):
     return None if taken is None else taken[0]
 
 
+def set_time(stamp: Time, stamp_ns: int) -> None:
+    """`ns_to_stamp` into an existing Time (a refilled message's header or clock)."""
+    stamp.sec, stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+
+
 def ns_to_stamp(ns: int) -> Time:
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    stamp = Time()
+    set_time(stamp, ns)
+    return stamp
 
 
 def stamp_to_ns(stamp: Time) -> int:
@@ -175,15 +182,10 @@ def measurement_messages(m: Measurement, stamp_ns: int,
     return SensorMessages().fill(m, stamp_ns, orientation_xyzw, angular_velocity_rad_s)
 
 
-def set_stamp(header, stamp_ns: int) -> None:
-    header.stamp.sec = stamp_ns // 1_000_000_000
-    header.stamp.nanosec = stamp_ns % 1_000_000_000
-
-
 def fill_odometry(odom: Odometry, stamp_ns: int, position_m, orientation_xyzw,
                   velocity_m_s, angular_velocity_rad_s) -> Odometry:
     """Pose in the parent frame, twist (given in world) in the body frame (REP 105)."""
-    set_stamp(odom.header, stamp_ns)
+    set_time(odom.header.stamp, stamp_ns)
     p = odom.pose.pose.position
     p.x, p.y, p.z = position_m
     o = odom.pose.pose.orientation
@@ -217,12 +219,12 @@ class SensorMessages:
              angular_velocity_rad_s: tuple[float, float, float]
              ) -> tuple[JointState, JointState, Odometry, AccelStamped]:
         winch, tether, accel = self.winch, self.tether, self.accel
-        set_stamp(winch.header, stamp_ns)
+        set_time(winch.header.stamp, stamp_ns)
         winch.position = [m.winch_angle_rad]
         winch.velocity = [m.winch_rate_rad_s]
         winch.effort = [m.winch_torque_n_m]
 
-        set_stamp(tether.header, stamp_ns)
+        set_time(tether.header.stamp, stamp_ns)
         if len(tether.name) != len(m.tether_length_m):
             tether.name = tether_names(len(m.tether_length_m))
         tether.position = list(m.tether_length_m)
@@ -231,7 +233,7 @@ class SensorMessages:
         fill_odometry(self.odom, stamp_ns, m.chaser_position_m, orientation_xyzw,
                       m.chaser_velocity_m_s, angular_velocity_rad_s)
 
-        set_stamp(accel.header, stamp_ns)
+        set_time(accel.header.stamp, stamp_ns)
         a = accel.accel.linear
         a.x, a.y, a.z = rotate(orientation_xyzw, m.chaser_acceleration_m_s2, inverse=True)
         return winch, tether, self.odom, accel
@@ -393,7 +395,7 @@ class RefilledStatus:
             self._msg = status_message(stamp_ns, *self._args, values)
             return self._msg
         msg = self._msg
-        set_stamp(msg.header, stamp_ns)
+        set_time(msg.header.stamp, stamp_ns)
         status = msg.status[0]
         if status.message != self._args[2]:
             status.message = self._args[2]
