@@ -70,6 +70,26 @@ def test_rings_hold_equal_tension_on_both_sides(deployed_double):
     assert checked > 100  # the test saw taut rings
 
 
+@pytest.mark.parametrize("fraction", [0.0, 0.3, 1.0])
+def test_partial_layout_stows_its_fraction_of_the_extra_length(fraction):
+    """Each tether's route beyond the winch leg is the stowed route's length plus the given
+    fraction of what the deployed net needs more; the ends are the threaded and folded layouts,
+    bit for bit."""
+    partial = _sim("double", tether__initial_layout="partial",
+                   tether__partial_fold_fraction=fraction)
+    ends = {name: _sim("double", tether__initial_layout=name) for name in ("threaded", "folded")}
+    with partial, ends["threaded"], ends["folded"]:
+        for t in range(partial.n_tethers):
+            # the winch leg is laid the same way in every layout, so it cancels
+            lengths = {name: sim.layouts[t].route_rest_length_m for name, sim in ends.items()}
+            expected = lengths["threaded"] + fraction * (lengths["folded"] - lengths["threaded"])
+            assert partial.layouts[t].route_rest_length_m == pytest.approx(expected, rel=1e-12)
+            assert lengths["folded"] - lengths["threaded"] > 40.0  # the two ends do differ
+        end = {0.0: "threaded", 1.0: "folded"}.get(fraction)
+        if end is not None:
+            assert partial.state_digest() == ends[end].state_digest()
+
+
 def test_reeling_in_shortens_the_perimeter_part_by_the_reeled_length():
     """Centre node and chaser held, so the main segment (winch to centre ring) spans a fixed
     distance: whenever it is taut, every metre reeled in has come out of the part of each

@@ -55,6 +55,7 @@ THESIS_DEFAULTS = {
         "section_length_m": 0.1,
         "perimeter_ring_count": 16,
         "initial_layout": "folded",
+        "partial_fold_fraction": 0.5,
     },
     "chaser": {"side_length_m": 1.5, "mass_kg": 1600.0},
     "winch": {
@@ -187,6 +188,9 @@ def test_ints_accepted_for_floats():
         ({"simulation": {"substeps": 0}}, "simulation.substeps", "must be >= 1"),
         ({"tether": {"perimeter_ring_count": 15}}, "tether.perimeter_ring_count", "must be even"),
         ({"tether": {"perimeter_ring_count": 0}}, "tether.perimeter_ring_count", "must be >= 2"),
+        ({"tether": {"partial_fold_fraction": 1.2}}, "tether.partial_fold_fraction", "must be <= 1"),
+        ({"tether": {"partial_fold_fraction": -0.1}}, "tether.partial_fold_fraction", "must be >= 0"),
+        ({"tether": {"initial_layout": "coiled"}}, "tether.initial_layout", "coiled"),
         ({"initial_conditions": {"shooting_angle_deg": 90}}, "initial_conditions.shooting_angle_deg",
          "must be < 90"),
         ({"initial_conditions": {"stowing_ratio": 0}}, "initial_conditions.stowing_ratio", "must be > 0"),

@@ -57,7 +57,7 @@ __all__ = [
 
 Configuration = Literal["none", "center", "single", "double"]
 WinchMode = Literal["free", "locked", "velocity"]
-TetherLayoutName = Literal["threaded", "folded"]
+TetherLayoutName = Literal["threaded", "folded", "partial"]
 CONFIGURATIONS: tuple[str, ...] = typing.get_args(Configuration)
 WINCH_MODES: tuple[str, ...] = typing.get_args(WinchMode)
 
@@ -286,8 +286,10 @@ class TetherParams(_Validated):
     perimeter_ring_count: int = _param(16, ge=2)
     # folded: the deployed route's length is stowed with the net, slack like its threads;
     # threaded: laid unstretched along the stowed route, so opening the net draws tether from
-    # the winch through the rings (README: the choice and its effect)
+    # the winch through the rings; partial: between the two, with `partial_fold_fraction` of
+    # the extra length the deployed route needs stowed with the net (README: their effect)
     initial_layout: TetherLayoutName = "folded"
+    partial_fold_fraction: float = _param(0.5, ge=0.0, le=1.0)
 
     def _check_consistency(self) -> None:
         if self.perimeter_ring_count % 2:
@@ -296,6 +298,12 @@ class TetherParams(_Validated):
                 f"got {self.perimeter_ring_count}",
                 self._path("perimeter_ring_count"),
             )
+
+    @property
+    def fold_fraction(self) -> float:
+        """Share of the deployed route's extra length that is stowed with the net."""
+        return {"folded": 1.0, "threaded": 0.0}.get(self.initial_layout,
+                                                    self.partial_fold_fraction)
 
     @property
     def area_m2(self) -> float:

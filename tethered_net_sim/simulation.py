@@ -71,7 +71,7 @@ class Simulation:
         for route in self.routes:
             firsts.append(next_index)
             lay = lay_out_tether(route, self.net, scenario.net.mesh_length_m,
-                                 tp.initial_layout, anchor, section, next_index)
+                                 tp.fold_fraction, anchor, section, next_index)
             layouts.append(lay)
             next_index += lay.particle_positions_m.shape[0]
         self.layouts = layouts

@@ -71,14 +71,15 @@ class TetherLayout:
     route_rest_length_m: float
 
 
-def lay_out_tether(route: TetherRoute, net: NetModel, mesh_m: float, layout: str,
+def lay_out_tether(route: TetherRoute, net: NetModel, mesh_m: float, fold_fraction: float,
                    anchor_m: np.ndarray, section_m: float, first_index: int) -> TetherLayout:
     """Cut the tether into sections along its stowed route.
 
-    layout "threaded": rest lengths are the stowed route's own, so the tether lies unstretched
-    through the stowed rings and every metre the opening net needs comes off the winch.
-    layout "folded": rest lengths follow the deployed (nominal) geometry of the net while the
-    positions follow the stowed one, so the stowed tether is slack like the stowed threads.
+    fold_fraction 0 ("threaded"): rest lengths are the stowed route's own, so the tether lies
+    unstretched through the stowed rings and every metre the opening net needs comes off the
+    winch. fold_fraction 1 ("folded"): rest lengths follow the deployed (nominal) geometry of
+    the net while the positions follow the stowed one, so the stowed tether is slack like the
+    stowed threads. In between, each piece's rest length is stowed + f (deployed - stowed).
     Either way the leg from the winch to the first ring is laid straight and unstretched.
     """
     n = net.nodes_per_side
@@ -104,10 +105,12 @@ def lay_out_tether(route: TetherRoute, net: NetModel, mesh_m: float, layout: str
     # arc length (rest) of each piece: the winch leg as laid, the rest as deployed
     rest_pieces = [float(np.linalg.norm(pts_now[1] - pts_now[0]))]
     for k, (a, b) in enumerate(zip(nodes[1:-1], nodes[2:])):
-        if layout == "folded":
-            rest_pieces.append(float(np.linalg.norm(nominal(b) - nominal(a))))
+        stowed = float(np.linalg.norm(pts_now[k + 2] - pts_now[k + 1]))
+        deployed = float(np.linalg.norm(nominal(b) - nominal(a)))
+        if fold_fraction == 1.0:
+            rest_pieces.append(deployed)    # exactly, so "folded" runs are as they were
         else:
-            rest_pieces.append(float(np.linalg.norm(pts_now[k + 2] - pts_now[k + 1])))
+            rest_pieces.append(stowed + fold_fraction * (deployed - stowed))
     arc = np.concatenate([[0.0], np.cumsum(rest_pieces)])  # from the winch
     total = float(arc[-1])
 

@@ -38,6 +38,8 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   perimeter_ring_count: 16      # [-] rings on the net perimeter; even, double gives each tether half
   initial_layout: folded        # folded: the deployed route's length stowed with the net (slack);
                                 # threaded: laid unstretched through the stowed rings (README)
+                                # partial: partial_fold_fraction of the extra length stowed
+  partial_fold_fraction: 0.5    # [-] 0..1, used by the partial layout only (0 = threaded, 1 = folded)
 
 chaser:                         # chaser spacecraft, a cube (Table 3.1)
   side_length_m: 1.5            # [m] side of the cube
