@@ -128,9 +128,44 @@ def test_reeling_in_shortens_the_perimeter_part_by_the_reeled_length():
         assert taut_samples >= 5
 
 
-@pytest.mark.parametrize("winch", ["free", "spool_out", "reel_in"])
+@pytest.mark.parametrize("payout", ["tether", "chaser"])
+def test_a_paid_out_section_starts_as_the_payout_rule_says(payout):
+    """`tether`: the new section moves with the anchor plus the tether's speed along itself
+    (material off a turning drum); `chaser`: with the anchor alone, so paying out adds no
+    kinetic energy relative to the chaser. Either way the chaser gives the momentum."""
+    sim = _sim("double", winch__payout_velocity=payout, simulation__duration_s=3.0)
+    with sim:
+        sim.run(2.0)
+        t = 0
+        n = sim.ch_n[t]
+        anchor = sim.ch_pt[t, n - 1]
+        q = sim.ch_pt[t, n - 2]
+        # pay out enough rest length for one new section, and give the tether a speed
+        section = sim.cable[K.C_SECTION]
+        span_rest = sim.anchor_base[t] - sim.winch_radius_m * sim.winch[K.W_THETA]
+        sim.winch[K.W_THETA] -= (1.7 * section - span_rest) / sim.winch_radius_m
+        a_vel = np.array([[0.01, -0.02, 0.03]] * sim.n_tethers)
+        u = sim.x[q] - sim.x[anchor]
+        u /= np.linalg.norm(u)
+        sim.v[q] = a_vel[0] + 1.5 * u + np.array([0.3, 0.0, 0.0]) - 0.3 * u[0] * u
+        impulse = np.zeros((sim.n_tethers, 3))
+        status = K.update_topology(sim.x, sim.v, sim.w, sim.ch_pt, sim.ch_ring, sim.ch_cool,
+                                   sim.ch_n, sim.sp_rest, sim.anchor_base, a_vel, impulse,
+                                   sim.winch, sim.cable, sim.pool, sim.pool_n,
+                                   sim.first_tether_particle)
+        assert status == K.OK
+        assert sim.ch_n[t] == n + 1
+        r = sim.ch_pt[t, n - 1]
+        expected = a_vel[0] + (1.5 * u if payout == "tether" else 0.0)
+        np.testing.assert_allclose(sim.v[r], expected, atol=1e-12)
+        np.testing.assert_allclose(impulse[t], -sim.cable[K.C_MASS] * sim.v[r], atol=1e-15)
+
+
+@pytest.mark.parametrize("winch", ["free", "spool_out", "reel_in", "spool_out_chaser_rule"])
 def test_linear_momentum_of_the_isolated_system_is_conserved(winch):
-    sim = _sim("double", simulation__duration_s=10.0)
+    payout = "chaser" if winch.endswith("_chaser_rule") else "tether"
+    winch = winch.removesuffix("_chaser_rule")
+    sim = _sim("double", simulation__duration_s=10.0, winch__payout_velocity=payout)
     with sim:
         sim.run(6.0)
         p0 = sim.linear_momentum_n_s()

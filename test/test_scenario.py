@@ -67,6 +67,7 @@ THESIS_DEFAULTS = {
         "max_torque_n_m": 50.0,
         "max_rate_rad_s": 200.0,
         "free_damping_n_m_s": 0.0,      # the thesis' free drum has no bearing drag
+        "payout_velocity": "tether",
     },
     "initial_conditions": {
         "corner_mass_speed_m_s": 2.5,
@@ -191,6 +192,7 @@ def test_ints_accepted_for_floats():
         ({"tether": {"partial_fold_fraction": 1.2}}, "tether.partial_fold_fraction", "must be <= 1"),
         ({"tether": {"partial_fold_fraction": -0.1}}, "tether.partial_fold_fraction", "must be >= 0"),
         ({"tether": {"initial_layout": "coiled"}}, "tether.initial_layout", "coiled"),
+        ({"winch": {"payout_velocity": "drum"}}, "winch.payout_velocity", "drum"),
         ({"initial_conditions": {"shooting_angle_deg": 90}}, "initial_conditions.shooting_angle_deg",
          "must be < 90"),
         ({"initial_conditions": {"stowing_ratio": 0}}, "initial_conditions.stowing_ratio", "must be > 0"),

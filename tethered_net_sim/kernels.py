@@ -48,7 +48,8 @@ C_SWAP = 4          # swap threshold as a fraction of the section length
 C_REMOVE = 5        # reel-in removal threshold (fraction of the section length)
 C_INSERT = 6        # spool-out insertion threshold (fraction of the section length)
 C_RADIUS = 7        # tether radius: its sections' capsule radius for contact
-CABLE_FIELDS = 8
+C_PAYOUT_ALONG = 8  # 1: a paid-out section moves with the tether's speed along it; 0: the anchor's
+CABLE_FIELDS = 9
 
 # return codes
 OK = 0
@@ -947,8 +948,9 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
        (material is conserved exactly, and no constraint is violated by the swap). A cooldown
        flag stops it passing back until it has moved away.
     3. At the winch: a particle reeled onto the drum is removed, its momentum going to the
-       chaser; while spooling out, a new particle is paid out moving with the anchor plus the
-       tether's speed along its direction, its momentum taken from the chaser.
+       chaser; while spooling out, a new particle is paid out moving with the anchor plus
+       (cable[C_PAYOUT_ALONG] = 1) the tether's speed along its direction, its momentum taken
+       from the chaser.
     """
     theta = winch[W_THETA]
     radius = winch[W_RADIUS]
@@ -1103,6 +1105,7 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
             frac = (s_anchor - section) / s_anchor
             # the drum pays material out along the tether at the spooling speed: the new
             # section moves with the anchor plus the tether's speed along its own direction
+            # (or, C_PAYOUT_ALONG = 0, with the anchor alone)
             ux = x[q, 0] - x[anchor, 0]
             uy = x[q, 1] - x[anchor, 1]
             uz = x[q, 2] - x[anchor, 2]
@@ -1116,6 +1119,7 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
                          + (v[q, 2] - a_vel[t, 2]) * uz)
             if along < 0.0:
                 along = 0.0
+            along *= cable[C_PAYOUT_ALONG]
             unit = (ux, uy, uz)
             for d in range(3):
                 x[r, d] = x[anchor, d] + (x[q, d] - x[anchor, d]) * frac

@@ -57,6 +57,7 @@ __all__ = [
 
 Configuration = Literal["none", "center", "single", "double"]
 WinchMode = Literal["free", "locked", "velocity"]
+PayoutVelocity = Literal["tether", "chaser"]
 TetherLayoutName = Literal["threaded", "folded", "partial"]
 CONFIGURATIONS: tuple[str, ...] = typing.get_args(Configuration)
 WINCH_MODES: tuple[str, ...] = typing.get_args(WinchMode)
@@ -345,6 +346,11 @@ class WinchParams(_Validated):
     # viscous drag of the drum's bearing while it runs free [N m s/rad]: the thesis' free drum
     # has none (I dw/dt = T (r_w + r_t)); a sensitivity parameter, not a thesis value
     free_damping_n_m_s: float = _non_negative(0.0)
+    # velocity of a section as the drum pays it out. tether: the chaser's plus the tether's
+    # speed along itself, as off a turning drum (its kinetic energy is not drawn from the
+    # drum, whose inertia excludes the coil); chaser: the chaser's, so that the tether's
+    # tension accelerates it (never adds energy). README: known limitations
+    payout_velocity: PayoutVelocity = "tether"
 
     @property
     def inertia_kg_m2(self) -> float:

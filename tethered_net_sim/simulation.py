@@ -157,6 +157,7 @@ class Simulation:
         self.cable[K.C_INSERT] = INSERT_FRACTION
 
         self.cable[K.C_RADIUS] = tp.radius_m
+        self.cable[K.C_PAYOUT_ALONG] = 1.0 if wp.payout_velocity == "tether" else 0.0
 
         # contact with the target (none: zero shapes, and the kernel skips it)
         cp = scenario.contact

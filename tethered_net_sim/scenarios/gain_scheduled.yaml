@@ -56,6 +56,8 @@ winch:                          # winch drum on the chaser (Table 3.1)
   max_rate_rad_s: 200.0         # [rad/s] drum rate limit
   free_damping_n_m_s: 0.0       # [N m s/rad] bearing drag of the free drum (thesis: none; a
                                 # sensitivity parameter)
+  payout_velocity: tether       # tether: a paid-out section moves with the tether (as off a turning drum;
+                                # adds its kinetic energy); chaser: starts at the chaser's velocity (README)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
