@@ -103,12 +103,29 @@ def test_free_tether_capture_shows_the_impact(free_run):
     assert [snap.time_s for snap in r.snapshots] == [16.0, 21.0]
 
 
+def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
+    """The convergence figure: geometric length over L_t (1 + T/EA), minus one. Stretching
+    the whole scene by 5 % (every distance, so every tether's polyline, grows by that factor)
+    moves it by exactly that factor; a slack stowed tether reads below zero."""
+    from tethered_net_sim.simulation import Simulation
+
+    sim = Simulation(load_scenario("free"), 1.0)
+    with sim:
+        sim.run(0.2)
+        before = sim.tether_excess_stretch()
+        assert (before < 0.0).all()                   # folded: stowed slack
+        sim.x *= 1.05
+        after = sim.tether_excess_stretch()
+        np.testing.assert_allclose(after + 1.0, 1.05 * (before + 1.0), rtol=1e-12)
+
+
 def test_capture_cli_writes_outputs_and_json(tmp_path, capsys):
     rc = main(["capture", "free", "--duration", "2", "--snapshots", "1,2", "--out",
                str(tmp_path), "--json", "--quiet"])
     assert rc == 0
     report = json.loads(capsys.readouterr().out)
     assert report["free"]["verdicts"]["first_contact"]["passed"] is False
+    assert report["free"]["figures"]["tether_excess_stretch_max"] < 1e-3
     for name in ("series.csv", "capture.json", "capture.png", "snapshots.png"):
         assert (tmp_path / "free" / name).stat().st_size > 0
 

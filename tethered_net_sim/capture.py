@@ -89,6 +89,10 @@ class CaptureResult:
             "winch_torque_peak_n_m": float(np.abs(s["winch_torque_n_m"]).max()),
             "winch_torque_peak_time_s": float(t[int(np.argmax(np.abs(s["winch_torque_n_m"])))]),
             "tether_tension_peak_n": float(s["tether_max_tension_n"].max()),
+            # how far the solver let the tether exceed its elastic length (README: capture
+            # convergence): a few 1e-5 is the tether; percent is the numerics
+            "tether_excess_stretch_max": float(s["tether_excess_stretch"].max()),
+            "tether_excess_stretch_time_s": float(t[int(np.argmax(s["tether_excess_stretch"]))]),
             "mouth_area_ratio_end": float(s["mouth_area_ratio"][-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -134,6 +138,7 @@ class _Sampler:
         self.add("tether_length_min_m", lengths.min())
         self.add("tether_rate_m_s", float(sim.tether_rates_m_s()[0]))
         self.add("tether_max_tension_n", sim.tether_max_tension_n().max())
+        self.add("tether_excess_stretch", sim.tether_excess_stretch().max())
         self.add("chaser_x_m", pos[0])
         self.add("chaser_y_m", pos[1])
         self.add("chaser_z_m", pos[2])

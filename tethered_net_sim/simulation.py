@@ -329,6 +329,15 @@ class Simulation:
         return np.array([np.linalg.norm(np.diff(self.tether_points(t), axis=0), axis=1).sum()
                          for t in range(self.n_tethers)])
 
+    def tether_excess_stretch(self) -> np.ndarray:
+        """Per tether: how much longer it is than its elastic stretch allows, as a fraction,
+        geometric length / (L_t (1 + T_max / EA)) - 1. Zero or less when the solver holds
+        the tether to its axial stiffness; positive when it does not (README: capture
+        convergence)."""
+        ea = self.cable[K.C_EA]
+        allowed = self.tether_lengths_m() * (1.0 + self.tether_max_tension_n() / ea)
+        return self.tether_geometric_lengths_m() / allowed - 1.0
+
     def span_tensions_n(self, t: int) -> np.ndarray:
         """Step-averaged tension of each span of tether t (attachment first)."""
         return self.ent_tension[t, : self.ch_n[t] - 1].copy()
