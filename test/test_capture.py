@@ -119,6 +119,17 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
         np.testing.assert_allclose(after + 1.0, 1.05 * (before + 1.0), rtol=1e-12)
 
 
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="with 1 solver iteration the contact projection "
+                   "stretches the wrapped tether by ~10 % (README: convergence of the capture "
+                   "runs, issue note)")
+def test_tether_holds_its_length_while_wrapped_on_the_target():
+    """During closure the tether is reeled in against the net wrapped on the target, at up to
+    tens of newtons: its elastic stretch is under 1e-4. Allow 1 % for the numerics."""
+    r = run_capture(load_scenario("gain_scheduled"), duration_s=70.0)
+    assert r.figures()["tether_excess_stretch_max"] < 0.01
+
+
 def test_capture_cli_writes_outputs_and_json(tmp_path, capsys):
     rc = main(["capture", "free", "--duration", "2", "--snapshots", "1,2", "--out",
                str(tmp_path), "--json", "--quiet"])
