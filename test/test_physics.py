@@ -128,6 +128,40 @@ def test_reeling_in_shortens_the_perimeter_part_by_the_reeled_length():
         assert taut_samples >= 5
 
 
+@pytest.mark.parametrize("particle_kg", [1e-3, 1e-4])
+@pytest.mark.parametrize("active_set", [
+    "remove_and_add",
+    pytest.param("remove_only", marks=pytest.mark.xfail(
+        strict=True, raises=AssertionError,
+        reason="the default active set only drops groups: a light chain chatters and "
+               "stretches (README: convergence of the capture runs)")),
+])
+def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, particle_kg):
+    """Two 1 kg weights, pulled by 1 N and 3 N, on a tether of light sections that turns
+    through 90 deg over a fixed frictionless ring. An inextensible rope: both move at
+    a t with a = (F_B - F_A) / (M_A + M_B + m_tether), the tether keeps its length (to its
+    elastic stretch, < 1e-5 m here), and its sections do not chatter (odd-even part of their
+    velocity along the chain < 0.2 m/s; the weights reach 0.6 m/s)."""
+    from _ring_bench import WEIGHT_A, WEIGHT_B, RingBench
+
+    bench = RingBench(reactivate=active_set == "remove_and_add", particle_kg=particle_kg)
+    n_particles = int((bench.w[4:] > 0).sum())
+    accel = 2.0 / (2.0 + n_particles * particle_kg)
+    odd = []
+    for step in range(600):
+        bench.step()
+        n = bench.ch_n[0]
+        v = bench.v[bench.ch_pt[0, 1:n - 2]]
+        odd.append(np.sqrt(((v[1:-1] - 0.5 * (v[:-2] + v[2:])) ** 2).sum(axis=1).mean()))
+    t = 600 * bench.dt
+    assert bench.v[WEIGHT_A, 1] == pytest.approx(accel * t, rel=5e-3)
+    assert bench.v[WEIGHT_B, 0] == pytest.approx(accel * t, rel=5e-3)
+    n = bench.ch_n[0]
+    geometric = np.linalg.norm(np.diff(bench.x[bench.ch_pt[0, :n - 1]], axis=0), axis=1).sum()
+    assert geometric - bench.sp_rest[0, :n - 2].sum() < 1e-4
+    assert max(odd[100:]) < 0.2
+
+
 @pytest.mark.parametrize("payout", ["tether", "chaser"])
 def test_a_paid_out_section_starts_as_the_payout_rule_says(payout):
     """`tether`: the new section moves with the anchor plus the tether's speed along itself

@@ -49,7 +49,8 @@ C_REMOVE = 5        # reel-in removal threshold (fraction of the section length)
 C_INSERT = 6        # spool-out insertion threshold (fraction of the section length)
 C_RADIUS = 7        # tether radius: its sections' capsule radius for contact
 C_PAYOUT_ALONG = 8  # 1: a paid-out section moves with the tether's speed along it; 0: the anchor's
-CABLE_FIELDS = 9
+C_REACTIVATE = 9    # 1: the tension-only solve also takes slack groups back in (README)
+CABLE_FIELDS = 10
 
 # return codes
 OK = 0
@@ -124,7 +125,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     Tension-only: groups that are slack (C <= 0, lambda == 0) are left out, splitting the chain;
     a group whose solution would push is clamped to zero. Tethers couple to each other, to the
     net and through the shared winch angle by the outer Gauss-Seidel loop.
-    work_f: (8, cap) float scratch, work_i: (2, cap) int scratch, u: (cap, 3) span directions.
+    work_f: (9, cap) float scratch, work_i: (2, cap) int scratch, u: (cap, 3) span directions.
     """
     ea = cable[C_EA]
     damp0 = cable[C_DAMPING]
@@ -139,6 +140,8 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     g_cp = work_f[5]
     g_dl = work_f[6]
     g_len = work_f[7]
+    g_full = work_f[8]
+    reactivate = cable[C_REACTIVATE] > 0.0
     g_start = work_i[0]
     g_end = work_i[1]
     for t in range(ch_pt.shape[0]):
@@ -189,8 +192,9 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
             c = length - s_rest
             g_c[g] = c
             lam = lam_arr[t, i0]
-            if c <= 0.0 and lam == 0.0:
-                g_scale[g] = 0.0  # inactive
+            inactive = c <= 0.0 and lam == 0.0
+            if inactive and not reactivate:
+                g_scale[g] = 0.0
                 continue
             if s_rest < 1e-9:
                 s_rest = 1e-9
@@ -217,7 +221,8 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
             alpha = s_rest / ea
             alpha_t = alpha * inv_h2
             gamma = alpha * damp0 * np.sqrt(section / s_rest) / h
-            g_scale[g] = 1.0 + gamma
+            g_full[g] = 1.0 + gamma
+            g_scale[g] = 0.0 if inactive else 1.0 + gamma
             g_diag[g] = (1.0 + gamma) * diag + alpha_t
             g_rhs[g] = -c - alpha_t * lam - gamma * rel
         for g in range(m - 1):
@@ -259,6 +264,20 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                 if g_scale[g2] != 0.0 and lam_arr[t, g_start[g2]] + g_dl[g2] > 0.0:
                     g_scale[g2] = 0.0
                     changed = True
+            if reactivate:
+                # a slack group that its neighbours' corrections would stretch takes tension
+                # (its row, with its own multiplier at zero, asks for a pull); without this the
+                # active set only shrinks, and a light chain chatters (README: convergence)
+                for g2 in range(m):
+                    if g_scale[g2] == 0.0 and lam_arr[t, g_start[g2]] == 0.0:
+                        r = g_rhs[g2]
+                        if g2 > 0:
+                            r -= g_full[g2] * g_off[g2 - 1] * g_dl[g2 - 1]
+                        if g2 < m - 1:
+                            r -= g_full[g2] * g_off[g2] * g_dl[g2 + 1]
+                        if r < 0.0:
+                            g_scale[g2] = g_full[g2]
+                            changed = True
             if not changed:
                 break
 
@@ -797,7 +816,7 @@ def xpbd_step(x, v, w, x0,
     # net's solve)
     longest = _longest_chain(ch_n)
     u = np.empty((longest, 3))
-    work_f = np.empty((8, longest))
+    work_f = np.empty((9, longest))
     work_i = np.empty((2, longest), dtype=np.int64)
     # high-water mark of particle slots ever used, read after the topology update so that a
     # section paid out into a fresh slot is integrated from this step on

@@ -58,6 +58,7 @@ __all__ = [
 Configuration = Literal["none", "center", "single", "double"]
 WinchMode = Literal["free", "locked", "velocity"]
 PayoutVelocity = Literal["tether", "chaser"]
+TensionActiveSet = Literal["remove_only", "remove_and_add"]
 TetherLayoutName = Literal["threaded", "folded", "partial"]
 CONFIGURATIONS: tuple[str, ...] = typing.get_args(Configuration)
 WINCH_MODES: tuple[str, ...] = typing.get_args(WinchMode)
@@ -386,6 +387,11 @@ class SimulationParams(_Validated):
     substeps: int = _param(1, ge=1)
     iterations: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
+    # how the tension-only tether solve picks its taut groups within an iteration.
+    # remove_only: those that would push are taken out; remove_and_add: also slack ones that
+    # the others' corrections would stretch are taken back in (no chatter of light tethers;
+    # README: convergence of the capture runs)
+    tension_active_set: TensionActiveSet = "remove_only"
 
     def _check_consistency(self) -> None:
         if self.output_interval_s < self.time_step_s:
