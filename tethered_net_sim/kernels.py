@@ -123,7 +123,9 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     the Thomas algorithm solves it in O(n). Gauss-Seidel would need O(n^2) sweeps to carry a
     pull along a 100 m tether of 0.1 m sections; this is the reason for the direct solve.
     Tension-only: groups that are slack (C <= 0, lambda == 0) are left out, splitting the chain;
-    a group whose solution would push is clamped to zero. Tethers couple to each other, to the
+    a group whose solution would push is clamped to zero. With cable[C_REACTIVATE], a slack
+    group that the others' corrections would stretch is taken back in and the chain solved
+    again (the active set can then grow as well as shrink). Tethers couple to each other, to the
     net and through the shared winch angle by the outer Gauss-Seidel loop.
     work_f: (9, cap) float scratch, work_i: (2, cap) int scratch, u: (cap, 3) span directions.
     """

@@ -102,7 +102,8 @@ def lay_out_tether(route: TetherRoute, net: NetModel, mesh_m: float, fold_fracti
         pts_now.append(net.positions_m[target].copy())
         nodes.append(target)
         kinds.append("attach" if leg_index == len(targets) - 1 else "ring")
-    # arc length (rest) of each piece: the winch leg as laid, the rest as deployed
+    # arc length (rest) of each piece: the winch leg as laid, the rest between stowed and
+    # deployed by the fold fraction
     rest_pieces = [float(np.linalg.norm(pts_now[1] - pts_now[0]))]
     for k, (a, b) in enumerate(zip(nodes[1:-1], nodes[2:])):
         stowed = float(np.linalg.norm(pts_now[k + 2] - pts_now[k + 1]))
