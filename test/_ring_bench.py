@@ -86,12 +86,6 @@ class RingBench:
         self.pool_n = np.array([len(free), slot], dtype=np.int64)
         self.dt = dt
 
-    def tensions_at_ring_n(self) -> tuple[float, float]:
-        """Step-averaged tension of the spans on A's side and on B's side of the ring."""
-        n = self.ch_n[0]
-        k = int(np.nonzero(self.ch_ring[0, :n])[0][0])
-        return float(self.ent_tension[0, k - 1]), float(self.ent_tension[0, k])
-
     def step(self) -> None:
         cap = self.x.shape[0]
         # the anchor rides just beyond B, so the drum's span stays slack

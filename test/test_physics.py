@@ -142,10 +142,10 @@ def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, 
     a t with a = (F_B - F_A) / (M_A + M_B + m_tether), the tether keeps its length (to its
     elastic stretch, < 1e-5 m here), and its sections do not chatter (odd-even part of their
     velocity along the chain < 0.2 m/s; the weights reach 0.6 m/s)."""
-    from _ring_bench import WEIGHT_A, WEIGHT_B, RingBench
+    from _ring_bench import FIRST_PARTICLE, WEIGHT_A, WEIGHT_B, RingBench
 
     bench = RingBench(reactivate=active_set == "remove_and_add", particle_kg=particle_kg)
-    n_particles = int((bench.w[4:] > 0).sum())
+    n_particles = int((bench.w[FIRST_PARTICLE:] > 0).sum())
     accel = 2.0 / (2.0 + n_particles * particle_kg)
     odd = []
     for step in range(600):
