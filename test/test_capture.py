@@ -84,7 +84,9 @@ def free_run():
 def test_free_tether_capture_shows_the_impact(free_run):
     """The thesis (Fig 4.3): the net reaches the target at t = 16.3 s, seen as a jump in the
     tether tension and in the spooling rate. Here: first contact within 1 s of that; the tension
-    jumps and the free drum, which tension can only speed up, stops gaining pay-out speed."""
+    jumps and the free drum, which tension can only speed up, stops gaining pay-out speed.
+    The tension level is the median over 3 s: the sampled maximum along a 100 m tether has
+    isolated snap spikes (1-6 N, before and after contact), and one of them decides a mean."""
     r = free_run
     tc = r.first_contact_time_s
     assert tc is not None and abs(tc - 16.3) < 1.0
@@ -93,7 +95,7 @@ def test_free_tether_capture_shows_the_impact(free_run):
     before = (t > tc - 3) & (t <= tc)
     after = (t > tc) & (t <= tc + 3)
     tension = s["tether_max_tension_n"]
-    assert tension[after].mean() > 1.5 * tension[before].mean()
+    assert np.median(tension[after]) > 1.5 * np.median(tension[before])
     rate = s["tether_rate_m_s"]
     gain_before = np.polyfit(t[before], rate[before], 1)[0]
     late = (t > tc + 2) & (t <= tc + 5)

@@ -76,6 +76,21 @@ def test_heavier_tethered_nets_travel_less_as_momentum_requires(thesis_runs):
     assert d["single"] < d["center"] and d["double"] < d["center"]
 
 
+def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
+    """The free drum turns only under the tension the launched net puts on its tether, so its
+    kinetic energy I w^2 / 2 stays below the corner masses' launch energy (9.4 J; the pay-out's
+    own energy, README limitations, is the tether's kinetic energy and smaller). A tether solve
+    that let slack spans pull through their damping once ran center's drum to 1,974 rad/s
+    (240 J) with 1,000 N in the tether."""
+    for name, result in thesis_runs.items():
+        scenario = load_scenario(name)
+        inertia = 0.5 * scenario.winch.mass_kg * scenario.winch.radius_m ** 2
+        launch_j = 4 * 0.5 * scenario.corner_masses.mass_kg * (
+            scenario.initial_conditions.corner_mass_speed_m_s ** 2)
+        drum_j = 0.5 * inertia * float(np.max(result.series["winch_rate_rad_s"] ** 2))
+        assert drum_j < launch_j, name
+
+
 @pytest.mark.xfail(strict=True, reason="thesis: single stays below 0.2; with the folded "
                    "layout and frictionless rings it opens like double (README, issue note)")
 def test_single_stays_far_below_double(thesis_runs):

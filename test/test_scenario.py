@@ -81,7 +81,7 @@ THESIS_DEFAULTS = {
         "duration_s": 20.0,
         "substeps": 1,
         "iterations": 1,
-        "tension_active_set": "remove_only",
+        "tension_active_set": "remove_and_add",
         "output_interval_s": 0.05,
     },
     "metrics": {"area_threshold": 0.8, "plane_z_m": -22.0, "plane_distance_m": 1.0},

@@ -51,6 +51,10 @@ C_RADIUS = 7        # tether radius: its sections' capsule radius for contact
 C_PAYOUT_ALONG = 8  # 1: a paid-out section moves with the tether's speed along it; 0: the anchor's
 C_REACTIVATE = 9    # 1: the tension-only solve also takes slack groups back in (README)
 CABLE_FIELDS = 10
+# passes of the re-activating solve that may add groups; later passes only remove, so the
+# solve ends (adding and removing can cycle where the chain folds back on itself, and a
+# group added next to a run stretches its slack neighbour in turn, one per pass)
+ADD_ROUNDS = 2
 
 # return codes
 OK = 0
@@ -114,8 +118,41 @@ def _solve_net(x, x0, w, nc_i, nc_j, nc_rest, nc_alpha_t, nc_gamma, nc_denom_inv
 
 
 @njit(cache=True)
+def _cable_row(x, x0, w, ch_pt, t, i0, i1, u, has_anchor, radius, w_theta, s_rest, c, lam, ea,
+               damp0, section, h):
+    """(1 + gamma, diagonal, right-hand side, J W J^T) of the XPBD row of the group of entries
+    i0..i1."""
+    if s_rest < 1e-9:
+        s_rest = 1e-9
+    diag = 0.0
+    rel = 0.0
+    for e in range(i0, i1 + 1):
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        if e > i0:
+            gx += u[e - 1, 0]
+            gy += u[e - 1, 1]
+            gz += u[e - 1, 2]
+        if e < i1:
+            gx -= u[e, 0]
+            gy -= u[e, 1]
+            gz -= u[e, 2]
+        p = ch_pt[t, e]
+        diag += w[p] * (gx * gx + gy * gy + gz * gz)
+        rel += (gx * (x[p, 0] - x0[p, 0]) + gy * (x[p, 1] - x0[p, 1])
+                + gz * (x[p, 2] - x0[p, 2]))
+    if has_anchor:
+        diag += radius * radius * w_theta
+    alpha = s_rest / ea
+    alpha_t = alpha * (1.0 / (h * h))
+    gamma = alpha * damp0 * np.sqrt(section / s_rest) / h
+    return 1.0 + gamma, (1.0 + gamma) * diag + alpha_t, -c - alpha_t * lam - gamma * rel, diag
+
+
+@njit(cache=True)
 def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w_theta, cable,
-                  lam_arr, work_f, work_i, u, impulse, h):
+                  lam_arr, warm, work_f, work_i, u, impulse, h):
     """Solve every tether's chain of groups exactly (one linearised XPBD step per call).
 
     A tether is a chain: consecutive groups share one point, so the XPBD system
@@ -123,11 +160,12 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     the Thomas algorithm solves it in O(n). Gauss-Seidel would need O(n^2) sweeps to carry a
     pull along a 100 m tether of 0.1 m sections; this is the reason for the direct solve.
     Tension-only: groups that are slack (C <= 0, lambda == 0) are left out, splitting the chain;
-    a group whose solution would push is clamped to zero. With cable[C_REACTIVATE], a slack
-    group that the others' corrections would stretch is taken back in and the chain solved
-    again (the active set can then grow as well as shrink). Tethers couple to each other, to the
-    net and through the shared winch angle by the outer Gauss-Seidel loop.
-    work_f: (9, cap) float scratch, work_i: (2, cap) int scratch, u: (cap, 3) span directions.
+    a group whose solution would push is taken out and the chain solved again. With
+    cable[C_REACTIVATE] the first guess also holds the groups in `warm` (taut at the end of the
+    last substep), and a slack group that the others' corrections would stretch is taken back
+    in (the active set can then grow as well as shrink, for ADD_ROUNDS passes). Tethers couple
+    to each other, to the net and through the shared winch angle by the outer Gauss-Seidel loop.
+    work_f: (11, cap) float scratch, work_i: (4, cap) int scratch, u: (cap, 3) span directions.
     """
     ea = cable[C_EA]
     damp0 = cable[C_DAMPING]
@@ -143,9 +181,13 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     g_dl = work_f[6]
     g_len = work_f[7]
     g_full = work_f[8]
+    g_rest = work_f[9]
+    g_jwj = work_f[10]
     reactivate = cable[C_REACTIVATE] > 0.0
     g_start = work_i[0]
     g_end = work_i[1]
+    g_dirty = work_i[2]
+    g_seen = work_i[3]
     for t in range(ch_pt.shape[0]):
         n = ch_n[t]
         if n < 2:
@@ -194,39 +236,21 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
             c = length - s_rest
             g_c[g] = c
             lam = lam_arr[t, i0]
-            inactive = c <= 0.0 and lam == 0.0
-            if inactive and not reactivate:
+            inactive = c <= 0.0 and lam == 0.0 and warm[t, i0] == 0.0
+            if inactive:
+                # slack: no row unless the re-activating solve takes it in (below)
+                g_rest[g] = s_rest
                 g_scale[g] = 0.0
                 continue
-            if s_rest < 1e-9:
-                s_rest = 1e-9
-            diag = 0.0
-            rel = 0.0
-            for e in range(i0, i1 + 1):
-                gx = 0.0
-                gy = 0.0
-                gz = 0.0
-                if e > i0:
-                    gx += u[e - 1, 0]
-                    gy += u[e - 1, 1]
-                    gz += u[e - 1, 2]
-                if e < i1:
-                    gx -= u[e, 0]
-                    gy -= u[e, 1]
-                    gz -= u[e, 2]
-                p = ch_pt[t, e]
-                diag += w[p] * (gx * gx + gy * gy + gz * gz)
-                rel += (gx * (x[p, 0] - x0[p, 0]) + gy * (x[p, 1] - x0[p, 1])
-                        + gz * (x[p, 2] - x0[p, 2]))
-            if has_anchor:
-                diag += radius * radius * w_theta
-            alpha = s_rest / ea
-            alpha_t = alpha * inv_h2
-            gamma = alpha * damp0 * np.sqrt(section / s_rest) / h
-            g_full[g] = 1.0 + gamma
-            g_scale[g] = 0.0 if inactive else 1.0 + gamma
-            g_diag[g] = (1.0 + gamma) * diag + alpha_t
-            g_rhs[g] = -c - alpha_t * lam - gamma * rel
+            g_rest[g] = s_rest
+            full, diag, rhs, jwj = _cable_row(x, x0, w, ch_pt, t, i0, i1, u, has_anchor, radius,
+                                              w_theta, s_rest, c, lam, ea, damp0, section, h)
+            # a group taken in only because it was taut a moment ago must end stretched
+            g_jwj[g] = jwj if (c <= 0.0 and lam == 0.0) else 0.0
+            g_full[g] = full
+            g_scale[g] = full
+            g_diag[g] = diag
+            g_rhs[g] = rhs
         for g in range(m - 1):
             # coupling through the point shared with the next group
             b = g_end[g]
@@ -235,8 +259,13 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                                 + u[b - 1, 2] * u[b, 2])
         # Thomas algorithm over each run of active groups. A group whose solution would push
         # is taken out and the system solved again (clamping it afterwards would leave its
-        # neighbours solved against a push that never happens, and inject energy).
-        for _attempt in range(8):
+        # neighbours solved against a push that never happens, and inject energy). A re-solve
+        # only touches the runs next to a group that changed: the others' rows are unchanged,
+        # and so are their solutions and the tests of their members and neighbours.
+        for g in range(m):
+            g_dirty[g] = 1
+            g_seen[g] = -1
+        for attempt in range(m + ADD_ROUNDS + 1):
             g = 0
             while g < m:
                 if g_scale[g] == 0.0:
@@ -247,6 +276,18 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                 while g + 1 < m and g_scale[g + 1] != 0.0:
                     g += 1
                 bnd = g
+                g = bnd + 1
+                lo = a - 1 if a > 0 else 0
+                hi = bnd + 1 if bnd < m - 1 else m - 1
+                need = False
+                for r in range(lo, hi + 1):
+                    if g_dirty[r] != 0:
+                        need = True
+                        break
+                if not need:
+                    continue
+                for r in range(lo, hi + 1):
+                    g_seen[r] = attempt
                 # forward sweep
                 for r in range(a, bnd + 1):
                     lower = g_scale[r] * g_off[r - 1] if r > a else 0.0
@@ -260,26 +301,52 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                     g_dl[r] = rhs / denom
                 for r in range(bnd - 1, a - 1, -1):
                     g_dl[r] -= g_cp[r] * g_dl[r + 1]
-                g = bnd + 1
             changed = False
             for g2 in range(m):
-                if g_scale[g2] != 0.0 and lam_arr[t, g_start[g2]] + g_dl[g2] > 0.0:
-                    g_scale[g2] = 0.0
-                    changed = True
-            if reactivate:
-                # a slack group that its neighbours' corrections would stretch takes tension
-                # (its row, with its own multiplier at zero, asks for a pull); without this the
-                # active set only shrinks, and a light chain chatters (README: convergence)
-                for g2 in range(m):
-                    if g_scale[g2] == 0.0 and lam_arr[t, g_start[g2]] == 0.0:
-                        r = g_rhs[g2]
+                g_dirty[g2] = 0
+            for g2 in range(m):
+                if g_seen[g2] != attempt:
+                    continue
+                if g_scale[g2] != 0.0:
+                    slack = False
+                    if g_jwj[g2] != 0.0:
+                        # slack at the start and pulled back to slack by its own correction: only
+                        # its damping would pull, and a slack tether pulls with nothing
+                        after = g_c[g2] + g_jwj[g2] * g_dl[g2]
                         if g2 > 0:
-                            r -= g_full[g2] * g_off[g2 - 1] * g_dl[g2 - 1]
+                            after += g_off[g2 - 1] * g_dl[g2 - 1]
                         if g2 < m - 1:
-                            r -= g_full[g2] * g_off[g2] * g_dl[g2 + 1]
-                        if r < 0.0:
-                            g_scale[g2] = g_full[g2]
-                            changed = True
+                            after += g_off[g2] * g_dl[g2 + 1]
+                        slack = after < 0.0
+                    if slack or lam_arr[t, g_start[g2]] + g_dl[g2] > 0.0:
+                        g_scale[g2] = 0.0
+                        g_dirty[g2] = 1
+                        changed = True
+                elif reactivate and attempt < ADD_ROUNDS and lam_arr[t, g_start[g2]] == 0.0:
+                    # a slack group that its neighbours' corrections would stretch takes
+                    # tension (its row, with its own multiplier at zero, asks for a pull);
+                    # without this the active set only shrinks, and a light chain chatters
+                    # (README: convergence). Stretches below 1e-12 m, far under the positions'
+                    # rounding at 100 m, are not taken: they only creep along a slack run.
+                    stretch = g_c[g2]
+                    if g2 > 0:
+                        stretch += g_off[g2 - 1] * g_dl[g2 - 1]
+                    if g2 < m - 1:
+                        stretch += g_off[g2] * g_dl[g2 + 1]
+                    if stretch > 1e-12:
+                        i0 = g_start[g2]
+                        i1 = g_end[g2]
+                        full, diag, rhs, jwj = _cable_row(x, x0, w, ch_pt, t, i0, i1, u,
+                                                          i1 == n - 1, radius, w_theta,
+                                                          g_rest[g2], g_c[g2], 0.0, ea, damp0,
+                                                          section, h)
+                        g_jwj[g2] = 0.0
+                        g_full[g2] = full
+                        g_scale[g2] = full
+                        g_diag[g2] = diag
+                        g_rhs[g2] = rhs
+                        g_dirty[g2] = 1
+                        changed = True
             if not changed:
                 break
 
@@ -818,8 +885,16 @@ def xpbd_step(x, v, w, x0,
     # net's solve)
     longest = _longest_chain(ch_n)
     u = np.empty((longest, 3))
-    work_f = np.empty((9, longest))
-    work_i = np.empty((2, longest), dtype=np.int64)
+    work_f = np.empty((11, longest))
+    work_i = np.empty((4, longest), dtype=np.int64)
+    # the groups that were taut at the end of the last (sub)step, as the first guess of the
+    # active set (re-activating solve only; the chain's indices are stable from its net end)
+    warm = np.zeros((n_t, longest))
+    if cable[C_REACTIVATE] > 0.0:
+        for t in range(n_t):
+            for k in range(ch_n[t]):
+                if ent_tension[t, k] > 0.0:
+                    warm[t, k] = 1.0
     # high-water mark of particle slots ever used, read after the topology update so that a
     # section paid out into a fresh slot is integrated from this step on
     n_p = pool_n[1]
@@ -894,11 +969,15 @@ def xpbd_step(x, v, w, x0,
             _solve_net(x, x0, w, nc_i, nc_j, nc_rest, nc_alpha_t, nc_gamma, nc_denom_inv, nc_lam,
                        reverse)
             _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w_theta,
-                          cable, lam_arr, work_f, work_i, u, impulse, h)
+                          cable, lam_arr, warm, work_f, work_i, u, impulse, h)
             if has_target:
                 _solve_contacts(x, x0, w, p_radius, shapes, tgt, contact, ct_lam, ct_state,
                                 ch_pt, ch_n, span_lam, span_state, cable_radius, ct_out, n_p,
                                 h, (sub + 1) * h, it == n_iter - 1)
+        if cable[C_REACTIVATE] > 0.0:
+            for t in range(n_t):
+                for k in range(ch_n[t]):
+                    warm[t, k] = 1.0 if lam_arr[t, k] < 0.0 else 0.0
         if has_target:
             n_contacts, lam_sum = _contact_totals(ct_lam, span_lam, ch_n, n_p)
             ct_out[O_CONTACTS] = n_contacts

@@ -388,10 +388,10 @@ class SimulationParams(_Validated):
     iterations: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
     # how the tension-only tether solve picks its taut groups within an iteration.
-    # remove_only: those that would push are taken out; remove_and_add: also slack ones that
-    # the others' corrections would stretch are taken back in (no chatter of light tethers;
-    # README: convergence of the capture runs)
-    tension_active_set: TensionActiveSet = "remove_only"
+    # remove_and_add: those that would push are taken out, and slack ones that the others'
+    # corrections would stretch are taken back in; remove_only: groups are only taken out
+    # (the solve before the repair: light tethers chatter; README: convergence)
+    tension_active_set: TensionActiveSet = "remove_and_add"
 
     def _check_consistency(self) -> None:
         if self.output_interval_s < self.time_step_s:

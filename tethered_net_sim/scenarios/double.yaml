@@ -66,7 +66,7 @@ simulation:                     # integrator (simulator setting)
   duration_s: 20.0              # [s] simulated time
   substeps: 1                   # [-] XPBD substeps per time step (README: sensitivity study)
   iterations: 1                 # [-] solver iterations per substep
-  tension_active_set: remove_only  # remove_only | remove_and_add: also take slack tether groups back in (README)
+  tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
 
 metrics:                        # deployment metrics (simulator setting)
