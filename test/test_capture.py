@@ -151,3 +151,41 @@ def test_capture_cli_bad_input(tmp_path, capsys):
     assert "contact.stiffness_n_m" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["capture", "free", "--snapshots", "a,b"])
+
+
+def test_an_ensemble_samples_the_launch_and_keeps_member_zero_bit_for_bit():
+    """Member 0 is the scenario itself (same final state digest as a plain run); members 1
+    and 2 launch at v (1 +- 1e-9) and end in other states; the summary brackets every figure
+    (min <= median <= max) and counts every member's verdicts."""
+    from tethered_net_sim.capture_ensemble import launch_offsets, run_ensemble
+
+    assert launch_offsets(5, 1e-9) == [0.0, 1e-9, -1e-9, 2e-9, -2e-9]
+    scenario = load_scenario("free", {"simulation.duration_s": 3.0})
+    ensemble = run_ensemble(scenario, 3, 1e-9)
+    plain = run_capture(scenario)
+    digests = [m["final_state_digest"] for m in ensemble.members]
+    assert digests[0] == plain.final_state_digest
+    assert len(set(digests)) == 3
+    v = scenario.initial_conditions.corner_mass_speed_m_s
+    assert [m["corner_mass_speed_m_s"] for m in ensemble.members] == [
+        v, v * (1 + 1e-9), v * (1 - 1e-9)]
+    summary = ensemble.summary()
+    for key, stats in summary["figures"].items():
+        if stats is not None:
+            assert stats["min"] <= stats["median"] <= stats["max"], key
+    for counts in summary["verdicts"].values():
+        assert counts["passed"] + counts["failed"] + counts["undecided"] == 3
+
+
+def test_capture_cli_ensemble_writes_json_and_rejects_bad_options(tmp_path, capsys):
+    rc = main(["capture", "free", "--duration", "1", "--ensemble", "2", "--out",
+               str(tmp_path), "--json", "--quiet"])
+    assert rc == 0
+    report = json.loads(capsys.readouterr().out)["free"]
+    assert report["members"] == 2 and len(report["runs"]) == 2
+    assert json.loads((tmp_path / "free" / "ensemble.json").read_text()) == report
+    assert main(["capture", "free", "--ensemble", "0", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "--ensemble" in capsys.readouterr().err
+    assert main(["capture", "free", "--ensemble", "2", "--spread", "0.1", "--out",
+                 str(tmp_path), "--quiet"]) == 2
+    assert "--spread" in capsys.readouterr().err

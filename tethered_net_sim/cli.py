@@ -159,6 +159,8 @@ def cmd_capture(args: argparse.Namespace) -> int:
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
     out_dir = Path(args.out)
+    if args.ensemble is not None:
+        return _capture_ensembles(args, scenarios, out_dir)
     summary = {}
     for scenario in scenarios:
         progress = _Progress(scenario.name, enabled=not args.quiet)
@@ -176,6 +178,48 @@ def cmd_capture(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     return 0
+
+
+def _capture_ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path) -> int:
+    from .capture_ensemble import run_ensemble
+
+    summary = {}
+    for scenario in scenarios:
+        def progress_for(k: int, name: str = scenario.name):
+            return _Progress(f"{name} [{k + 1}/{args.ensemble}]", enabled=not args.quiet)
+
+        try:
+            result = run_ensemble(scenario, args.ensemble, args.spread, progress_for=progress_for)
+        except TargetModelError as exc:
+            raise ScenarioError(str(exc), "target.urdf") from None
+        report = result.summary()
+        run_dir = out_dir / scenario.name
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "ensemble.json").write_text(json.dumps(report, indent=2) + "\n")
+        summary[scenario.name] = report
+        if not args.json:
+            print(format_ensemble(report))
+            print(f"  members in {run_dir}/ensemble.json")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    return 0
+
+
+def format_ensemble(report: dict) -> str:
+    """Verdict counts and the spread of the key figures of an ensemble (capture_ensemble)."""
+    lines = [f"{report['scenario']}: {report['members']} launches, corner speed changed by "
+             f"0, +-{report['spread']:g}, +-{2 * report['spread']:g}, ... (relative)"]
+    for name, counts in report["verdicts"].items():
+        lines.append(f"  {name:<14} passed {counts['passed']}, failed {counts['failed']}"
+                     + (f", undecided {counts['undecided']}" if counts["undecided"] else ""))
+    lines.append(f"  key figures:{'':<19} {'median':>10} {'min':>10} {'max':>10}")
+    for key, stats in report["figures"].items():
+        if stats is None:
+            lines.append(f"    {key:<28} {'-':>10}")
+            continue
+        lines.append(f"    {key:<28} {_fmt(stats['median']):>10} {_fmt(stats['min']):>10} "
+                     f"{_fmt(stats['max']):>10}")
+    return "\n".join(lines)
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
@@ -355,6 +399,13 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="T1,T2,..", help="times [s] of the Fig 4.7-style snapshots "
                    "(default 50,80,120; those past the end are taken at the end)")
     p.add_argument("--out", default="out/capture", help="output folder (default out/capture)")
+    p.add_argument("--ensemble", type=int, default=None, metavar="N",
+                   help="run N launches that differ by a tiny change of the corner speed and "
+                   "print the spread of the figures and the verdict counts (README: "
+                   "convergence); writes ensemble.json, no plots")
+    p.add_argument("--spread", type=float, default=1e-9, metavar="S",
+                   help="relative change of the corner speed between ensemble members "
+                   "(default 1e-9)")
     p.add_argument("--json", action="store_true", help="print verdicts and figures as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
