@@ -133,7 +133,7 @@ def test_reeling_in_shortens_the_perimeter_part_by_the_reeled_length():
     "remove_and_add",
     pytest.param("remove_only", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
-        reason="the default active set only drops groups: a light chain chatters and "
+        reason="the old active set only drops groups: a light chain chatters and "
                "stretches (README: convergence of the capture runs)")),
 ])
 def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, particle_kg):
