@@ -70,6 +70,11 @@ def test_verdicts_on_scripted_series():
     assert v.closure.passed is False and v.closure.time_s == 6.0
     assert v.slip_off.passed and v.slip_off.time_s == 4.0     # 0.4 > 0.3 + 0.05
     assert v.containment.passed is False and v.containment.time_s == 4.0
+    # with the share of the perimeter beyond the plane, a failed closure says how far it failed
+    slipped["perimeter_far_side_fraction"] = np.array([0.0, 1.0, 1.0, 0.9, 0.6, 0.3, 0.4])
+    v = evaluate_capture(slipped, 3.0, scenario, geometry)
+    assert "at the least 30 % of the perimeter nodes were beyond it (t = 5.00 s)" in (
+        v.closure.evidence)
     never = evaluate_capture(_series([0.9] * 3, [1] * 3, [0] * 3, [0.1] * 3), None, scenario,
                              geometry)
     assert never.first_contact.passed is False and never.closure.passed is None

@@ -149,6 +149,8 @@ class _Sampler:
         self.add("mouth_area_ratio", mouth_area_ratio(x, self.perimeter,
                                                       sim.scenario.net.side_length_m))
         self.add("perimeter_far_side_min_m", heights.min())
+        # how much of the perimeter is beyond the plane: says how far a failed closure failed
+        self.add("perimeter_far_side_fraction", float((heights > 0.0).mean()))
         cover = math.nan
         if self.n_samples % self.enclosure_every == 0:
             ahead = self._cover_ahead

@@ -124,12 +124,18 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
     h_phase = heights[k0:]
     k_worst = k0 + int(np.argmin(h_phase))
     h_worst = float(heights[k_worst])
+    share = ""
+    fraction = series.get("perimeter_far_side_fraction")   # absent from older recordings
+    if fraction is not None and h_worst <= 0.0:
+        k_least = k0 + int(np.argmin(fraction[k0:]))
+        share = (f"; at the least {100 * float(fraction[k_least]):.0f} % of the perimeter "
+                 f"nodes were beyond it (t = {t[k_least]:.2f} s)")
     closure = Verdict(
         h_worst > 0.0, float(t[k_worst]),
         f"closure phase from t = {t0:.2f} s; lowest perimeter node {h_worst:+.3f} m beyond the "
         f"target's centre plane at t = {t[k_worst]:.2f} s"
         + (" (on the near side: the perimeter came back over the target)" if h_worst <= 0
-           else ""))
+           else "") + share)
 
     # slip-off: the area grows again after it started to close
     rise = scenario.metrics.slip_area_increase
