@@ -236,13 +236,11 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
             c = length - s_rest
             g_c[g] = c
             lam = lam_arr[t, i0]
-            inactive = c <= 0.0 and lam == 0.0 and warm[t, i0] == 0.0
-            if inactive:
+            g_rest[g] = s_rest
+            if c <= 0.0 and lam == 0.0 and warm[t, i0] == 0.0:
                 # slack: no row unless the re-activating solve takes it in (below)
-                g_rest[g] = s_rest
                 g_scale[g] = 0.0
                 continue
-            g_rest[g] = s_rest
             full, diag, rhs, jwj = _cable_row(x, x0, w, ch_pt, t, i0, i1, u, has_anchor, radius,
                                               w_theta, s_rest, c, lam, ea, damp0, section, h)
             # a group taken in only because it was taut a moment ago must end stretched
@@ -323,11 +321,11 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                         g_dirty[g2] = 1
                         changed = True
                 elif reactivate and attempt < ADD_ROUNDS and lam_arr[t, g_start[g2]] == 0.0:
-                    # a slack group that its neighbours' corrections would stretch takes
-                    # tension (its row, with its own multiplier at zero, asks for a pull);
-                    # without this the active set only shrinks, and a light chain chatters
-                    # (README: convergence). Stretches below 1e-12 m, far under the positions'
-                    # rounding at 100 m, are not taken: they only creep along a slack run.
+                    # a slack group that its neighbours' corrections would stretch past its
+                    # rest length takes tension; without this the active set only shrinks,
+                    # and a light chain chatters (README: convergence). Stretches below
+                    # 1e-12 m, far under the positions' rounding at 100 m, are not taken:
+                    # they only creep along a slack run.
                     stretch = g_c[g2]
                     if g2 > 0:
                         stretch += g_off[g2 - 1] * g_dl[g2 - 1]
