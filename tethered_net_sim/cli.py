@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import signal
@@ -151,6 +152,15 @@ def format_capture(report: dict) -> str:
     return "\n".join(lines)
 
 
+@contextlib.contextmanager
+def _target_errors():
+    """A target URDF that cannot be used is a bad scenario line (target.urdf)."""
+    try:
+        yield
+    except TargetModelError as exc:
+        raise ScenarioError(str(exc), "target.urdf") from None
+
+
 def cmd_capture(args: argparse.Namespace) -> int:
     from .capture import run_capture
     from .capture_io import capture_report, write_capture_outputs
@@ -164,10 +174,8 @@ def cmd_capture(args: argparse.Namespace) -> int:
     summary = {}
     for scenario in scenarios:
         progress = _Progress(scenario.name, enabled=not args.quiet)
-        try:
+        with _target_errors():
             result = run_capture(scenario, snapshot_times_s=args.snapshots, progress=progress)
-        except TargetModelError as exc:
-            raise ScenarioError(str(exc), "target.urdf") from None
         run_dir = out_dir / scenario.name
         write_capture_outputs(result, run_dir, plots=not args.no_plots)
         report = capture_report(result)
@@ -188,10 +196,8 @@ def _capture_ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path)
         def progress_for(k: int, name: str = scenario.name):
             return _Progress(f"{name} [{k + 1}/{args.ensemble}]", enabled=not args.quiet)
 
-        try:
+        with _target_errors():
             result = run_ensemble(scenario, args.ensemble, args.spread, progress_for=progress_for)
-        except TargetModelError as exc:
-            raise ScenarioError(str(exc), "target.urdf") from None
         report = result.summary()
         run_dir = out_dir / scenario.name
         run_dir.mkdir(parents=True, exist_ok=True)

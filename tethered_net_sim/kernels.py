@@ -972,7 +972,8 @@ def xpbd_step(x, v, w, x0,
                 _solve_contacts(x, x0, w, p_radius, shapes, tgt, contact, ct_lam, ct_state,
                                 ch_pt, ch_n, span_lam, span_state, cable_radius, ct_out, n_p,
                                 h, (sub + 1) * h, it == n_iter - 1)
-        if cable[C_REACTIVATE] > 0.0:
+        if cable[C_REACTIVATE] > 0.0 and sub < n_sub - 1:
+            # the next substep's first guess (the next step's comes from ent_tension)
             for t in range(n_t):
                 for k in range(ch_n[t]):
                     warm[t, k] = 1.0 if lam_arr[t, k] < 0.0 else 0.0
