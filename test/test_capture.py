@@ -110,6 +110,27 @@ def test_free_tether_capture_shows_the_impact(free_run):
     assert [snap.time_s for snap in r.snapshots] == [16.0, 21.0]
 
 
+def test_figures_read_the_mouth_where_the_net_meets_the_target_and_where_closure_starts(
+        free_run):
+    """The thesis chose d_target so that the net is about 60 % open at first contact; the
+    figure is A/L^2 at the first sample at or after that instant, and the closure-start figure
+    the same at the first sample the law marks closing (none for the free drum)."""
+    import dataclasses
+
+    r = free_run
+    s = r.series
+    t = s["time_s"]
+    f = r.figures()
+    k = int(np.argmax(t >= r.first_contact_time_s))
+    assert t[k - 1] < r.first_contact_time_s <= t[k]
+    assert f["mouth_area_ratio_first_contact"] == s["mouth_area_ratio"][k]
+    assert 0.5 < f["mouth_area_ratio_first_contact"] <= 1.0     # it arrives open
+    assert f["mouth_area_ratio_closure_start"] is None
+    closing = dict(s, closing=(t >= 18.0).astype(float))
+    f = dataclasses.replace(r, series=closing).figures()
+    assert f["mouth_area_ratio_closure_start"] == s["mouth_area_ratio"][int(np.argmax(t >= 18.0))]
+
+
 def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
     """The convergence figure: geometric length over L_t (1 + T/EA), minus one. Stretching
     the whole scene by 5 % (every distance, so every tether's polyline, grows by that factor)

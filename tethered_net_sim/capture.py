@@ -79,8 +79,15 @@ class CaptureResult:
         z0 = float(s["chaser_z_m"][0])
         lt = s["tether_length_max_m"]
         rate = s["tether_rate_m_s"]
+        area = s["mouth_area_ratio"]
         return {
             "first_contact_s": self.first_contact_time_s,
+            # how open the net meets the target (the thesis chose d_target for about 0.6,
+            # section 4.1.3) and how open it still is when the winch starts closing it
+            "mouth_area_ratio_first_contact": _value_from(t, area, self.first_contact_time_s),
+            "mouth_area_ratio_closure_start": _value_from(
+                t, area, float(t[int(np.argmax(s["closing"] > 0.5))])
+                if (s["closing"] > 0.5).any() else None),
             "chaser_dz_m": float(s["chaser_z_m"][-1] - z0),
             "tether_length_end_m": float(lt[-1]),
             "tether_length_min_m": float(lt.min()),
@@ -97,6 +104,14 @@ class CaptureResult:
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
         }
+
+
+def _value_from(t: np.ndarray, values: np.ndarray, time_s: float | None) -> float | None:
+    """The first sample at or after ``time_s`` (None if there is no such time or sample)."""
+    if time_s is None:
+        return None
+    k = int(np.searchsorted(t, time_s - 1e-9))
+    return float(values[k]) if k < len(t) else None
 
 
 class _Sampler:
