@@ -162,6 +162,65 @@ def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, 
     assert max(odd[100:]) < 0.2
 
 
+def _odd_even_growth(tension_n, implicit_turn, steps=3000):
+    from _chain_bench import ChainBench
+
+    bench = ChainBench(tension_n, shape=lambda i: 1e-4 * (-1) ** i,
+                       implicit_turn=implicit_turn)
+    y0 = np.abs(bench.transverse_m()).max()
+    for _ in range(steps):
+        bench.step()
+    return np.abs(bench.transverse_m()).max() / y0
+
+
+def test_the_odd_even_transverse_mode_is_stable_at_any_tension():
+    """A 2 m tether of 0.1 m, 0.188 g sections (the capture tether) at 1 ms, held taut between
+    two weights, with its particles set off the line alternately by +-0.1 mm. Taking the
+    tension's direction at the predicted positions, as one XPBD projection does, is for that
+    mode the map y' = (1 - a)(y + h v) with a = 4 T h^2 / (m l): it diverges once a > 4/3,
+    i.e. above T = m l / (3 h^2) = 6.27 N. So without the implicit turn the mode decays at
+    0.8 of that tension and grows at 1.25 of it; with it (the default), the mode decays up to
+    1000 N, 160 times the limit (the drive's torque limit allows 480 N per tether)."""
+    limit_n = 1.88e-4 * 0.1 / (3 * 1e-3 ** 2)
+    assert _odd_even_growth(0.8 * limit_n, implicit_turn=False) < 1.0
+    assert _odd_even_growth(1.25 * limit_n, implicit_turn=False) > 10.0
+    for tension_n in (0.8 * limit_n, 1.25 * limit_n, 20.0, 1000.0):
+        assert _odd_even_growth(tension_n, implicit_turn=True) < 1.0
+
+
+@pytest.mark.parametrize("implicit_turn", [True, False])
+@pytest.mark.parametrize("tension_n", [2.0, 5.0])
+def test_a_resolved_transverse_wave_keeps_its_frequency(tension_n, implicit_turn):
+    """The implicit turn must only tame the modes the chain cannot resolve. The fundamental
+    mode of the same tether (20 sections, ends on 1 kg weights), below the explicit limit, has
+    the discrete string's angular frequency w = 2 sqrt(T / (m l)) sin(pi / (2 N)) (2 N, 5 N:
+    51.1, 80.8 rad/s). Its period, from the middle particle's zero crossings over 4 periods, is
+    within 1 % of that with and without the turn. The projection damps it as backward Euler
+    does, by (1 + (w h)^2)^(-pi / (w h)) a period (0.85 and 0.77 here; the tether's own
+    damping is axial and does not enter), and the turn does not add to that: the measured
+    ratio is within 2 % of it."""
+    from _chain_bench import ChainBench
+
+    n, m, l, h = 20, 1.88e-4, 0.1, 1e-3
+    omega = 2.0 * np.sqrt(tension_n / (m * l)) * np.sin(np.pi / (2 * n))
+    bench = ChainBench(tension_n, shape=lambda i: 1e-3 * np.sin(np.pi * i / n), sections=n,
+                       implicit_turn=implicit_turn)
+    mid = n // 2 - 1
+    y = [bench.transverse_m()[mid]]
+    period_steps = int(round(2 * np.pi / omega / h))
+    for _ in range(4 * period_steps + 10):
+        bench.step()
+        y.append(bench.transverse_m()[mid])
+    y = np.array(y)
+    crossings = [k - y[k] / (y[k + 1] - y[k]) for k in range(len(y) - 1)
+                 if y[k] > 0 >= y[k + 1] or y[k] < 0 <= y[k + 1]]
+    assert 2 * np.mean(np.diff(crossings)) * h == pytest.approx(2 * np.pi / omega, rel=0.01)
+    peaks = [np.abs(y[k * period_steps:(k + 1) * period_steps]).max() for k in range(4)]
+    ratio = (peaks[3] / peaks[1]) ** 0.5
+    wh = omega * h
+    assert ratio == pytest.approx((1 + wh ** 2) ** (-np.pi / wh), rel=0.02)
+
+
 @pytest.mark.parametrize("payout", ["tether", "chaser"])
 def test_a_paid_out_section_starts_as_the_payout_rule_says(payout):
     """`tether`: the new section moves with the anchor plus the tether's speed along itself

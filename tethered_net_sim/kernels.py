@@ -50,7 +50,8 @@ C_INSERT = 6        # spool-out insertion threshold (fraction of the section len
 C_RADIUS = 7        # tether radius: its sections' capsule radius for contact
 C_PAYOUT_ALONG = 8  # 1: a paid-out section moves with the tether's speed along it; 0: the anchor's
 C_REACTIVATE = 9    # 1: the tension-only solve also takes slack groups back in (README)
-CABLE_FIELDS = 10
+C_IMPLICIT_TURN = 10  # 1: the tension's turn of direction is taken implicitly (README)
+CABLE_FIELDS = 11
 # passes of the re-activating solve that may add groups; later passes only remove, so the
 # solve ends (adding and removing can cycle where the chain folds back on itself, and a
 # group added next to a run stretches its slack neighbour in turn, one per pass)
@@ -152,7 +153,7 @@ def _cable_row(x, x0, w, ch_pt, t, i0, i1, u, has_anchor, radius, w_theta, s_res
 
 @njit(cache=True)
 def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w_theta, cable,
-                  lam_arr, warm, work_f, work_i, u, impulse, h):
+                  lam_arr, warm, work_f, work_i, work_b, u, impulse, h):
     """Solve every tether's chain of groups exactly (one linearised XPBD step per call).
 
     A tether is a chain: consecutive groups share one point, so the XPBD system
@@ -165,7 +166,8 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     last substep), and a slack group that the others' corrections would stretch is taken back
     in (the active set can then grow as well as shrink, for ADD_ROUNDS passes). Tethers couple
     to each other, to the net and through the shared winch angle by the outer Gauss-Seidel loop.
-    work_f: (11, cap) float scratch, work_i: (4, cap) int scratch, u: (cap, 3) span directions.
+    work_f: (11, cap) float scratch, work_i: (4, cap) int scratch, u: (cap, 3) span directions,
+    work_b: (cap, 26) scratch of the implicit turn (_implicit_turn).
     """
     ea = cable[C_EA]
     damp0 = cable[C_DAMPING]
@@ -184,6 +186,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     g_rest = work_f[9]
     g_jwj = work_f[10]
     reactivate = cable[C_REACTIVATE] > 0.0
+    implicit_turn = cable[C_IMPLICIT_TURN] > 0.0
     g_start = work_i[0]
     g_end = work_i[1]
     g_dirty = work_i[2]
@@ -360,6 +363,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                 new_lam = 0.0
             dlam = new_lam - lam
             lam_arr[t, i0] = new_lam
+            g_dl[g] = dlam          # what was applied, for the implicit turn below
             if dlam == 0.0:
                 continue
             for e in range(i0, i1 + 1):
@@ -387,6 +391,191 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                 impulse[t, 0] += u[i1 - 1, 0] * scale
                 impulse[t, 1] += u[i1 - 1, 1] * scale
                 impulse[t, 2] += u[i1 - 1, 2] * scale
+        if implicit_turn:
+            _implicit_turn(x, w, ch_pt, t, n, m, g_start, g_end, g_scale, g_dl, g_len, u,
+                           work_b)
+
+
+@njit(cache=True, inline="always")
+def _inverse3(a, out):
+    """Inverse of a 3x3 matrix by cofactors (numba's np.linalg needs SciPy's LAPACK)."""
+    c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+    c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+    c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+    inv_det = 1.0 / (a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02)
+    out[0, 0] = c00 * inv_det
+    out[1, 0] = c01 * inv_det
+    out[2, 0] = c02 * inv_det
+    out[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * inv_det
+    out[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * inv_det
+    out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * inv_det
+    out[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * inv_det
+    out[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * inv_det
+    out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * inv_det
+
+
+# the implicit turn is taken where neighbouring spans are within 60 deg of each other
+# (_implicit_turn: across a sharper fold its smoothing undoes the length correction)
+STRAIGHT_COS = 0.5
+
+
+@njit(cache=True)
+def _turn_solve(w, ch_pt, t, last, u, b, src, dst):
+    """dst = (I + W K)^-1 src over the runs factored by _implicit_turn (b[:, 25] = 1 in a run,
+    b[:, 24] the span's beta; entries outside the runs are copied)."""
+    r = 0
+    while r <= last:
+        if b[r, 25] == 0.0:
+            for q in range(3):
+                b[r, dst + q] = b[r, src + q]
+            r += 1
+            continue
+        a = r
+        while r < last and b[r, 25] != 0.0 and b[r, 24] != 0.0:
+            r += 1
+        z = r                    # the run a..z
+        for k in range(a, z + 1):
+            v0 = b[k, src]
+            v1 = b[k, src + 1]
+            v2 = b[k, src + 2]
+            if k > a:
+                # rhs - L r'_{k-1}, L = -w beta_l P_l
+                cl = w[ch_pt[t, k]] * b[k - 1, 24]
+                p0 = b[k - 1, dst]
+                p1 = b[k - 1, dst + 1]
+                p2 = b[k - 1, dst + 2]
+                dot = u[k - 1, 0] * p0 + u[k - 1, 1] * p1 + u[k - 1, 2] * p2
+                v0 += cl * (p0 - u[k - 1, 0] * dot)
+                v1 += cl * (p1 - u[k - 1, 1] * dot)
+                v2 += cl * (p2 - u[k - 1, 2] * dot)
+            b[k, dst] = b[k, 15] * v0 + b[k, 16] * v1 + b[k, 17] * v2
+            b[k, dst + 1] = b[k, 18] * v0 + b[k, 19] * v1 + b[k, 20] * v2
+            b[k, dst + 2] = b[k, 21] * v0 + b[k, 22] * v1 + b[k, 23] * v2
+        for k in range(z - 1, a - 1, -1):
+            d0 = b[k + 1, dst]
+            d1 = b[k + 1, dst + 1]
+            d2 = b[k + 1, dst + 2]
+            b[k, dst] -= b[k, 6] * d0 + b[k, 7] * d1 + b[k, 8] * d2
+            b[k, dst + 1] -= b[k, 9] * d0 + b[k, 10] * d1 + b[k, 11] * d2
+            b[k, dst + 2] -= b[k, 12] * d0 + b[k, 13] * d1 + b[k, 14] * d2
+        r = z + 1
+
+
+@njit(cache=True)
+def _implicit_turn(x, w, ch_pt, t, n, m, g_start, g_end, g_scale, g_dl, g_len, u, b):
+    """Take the turn of the tension's direction implicitly in the correction just applied.
+
+    The XPBD correction pulls each point along the span directions of the predicted
+    positions. For a chain's odd-even transverse mode that is the map y' = (1 - a)(y + h v)
+    with a = 4 T h^2 / (m l), which diverges once a > 4/3, i.e. once the tension passes
+    m l / (3 h^2): 6.3 N for 0.188 g sections of 0.1 m at 1 ms, under the PD law's 20 N
+    (README: tether stability). Linearising the directions about the new positions instead
+    gives (I + W K) D = d for the corrections D, with K the tension's geometric stiffness
+    (dlambda / l) (I - u u^T) per span: block-tridiagonal along the chain, solved here
+    (Thomas, 3x3 blocks). Every tether entry but the kinematic anchor takes part and the
+    drum's span is left out, so the blocks sum to zero and momentum is kept. Along a straight
+    chain the length corrections are unchanged to first order. Where the chain folds, the
+    smoothing would also move points along the spans and undo them (the folded tether
+    snapping taut ran center's free drum away), so spans that turn by more than 60 deg from
+    a neighbour keep the explicit turn.
+    b columns: 0-2 d, 3-5 D, 6-14 the eliminated upper block C', 15-23 the inverse of the
+    eliminated diagonal block, 24 the span's beta = -dlambda / l, 25 in a run.
+    """
+    last = n - 2                 # entries 0..last move; n - 1 is the anchor
+    if last < 0:
+        return
+    mat = np.empty((3, 3))
+    inv = np.empty((3, 3))
+    for k in range(n - 1):
+        b[k, 24] = 0.0
+        b[k, 25] = 0.0
+    stiff = False
+    for g in range(m):
+        if g_scale[g] == 0.0 or g_dl[g] >= 0.0:
+            continue             # only a rise in tension stiffens (and only it needs this)
+        for k in range(g_start[g], g_end[g]):
+            if k >= last or g_len[k] <= 1e-9:   # k = last is the drum's span
+                continue
+            if k > 0 and (u[k, 0] * u[k - 1, 0] + u[k, 1] * u[k - 1, 1]
+                          + u[k, 2] * u[k - 1, 2]) < STRAIGHT_COS:
+                continue
+            if (u[k, 0] * u[k + 1, 0] + u[k, 1] * u[k + 1, 1]
+                    + u[k, 2] * u[k + 1, 2]) < STRAIGHT_COS:
+                continue
+            b[k, 24] = -g_dl[g] / g_len[k]
+            stiff = True
+    if not stiff:
+        return
+    # the correction each entry took from this tether
+    for e in range(last + 1):
+        b[e, 0] = 0.0
+        b[e, 1] = 0.0
+        b[e, 2] = 0.0
+    for g in range(m):
+        if g_scale[g] == 0.0 or g_dl[g] == 0.0:
+            continue
+        i0 = g_start[g]
+        i1 = g_end[g]
+        dlam = g_dl[g]
+        for e in range(i0, min(i1, last) + 1):
+            wp = w[ch_pt[t, e]] * dlam
+            if e > i0:
+                b[e, 0] += wp * u[e - 1, 0]
+                b[e, 1] += wp * u[e - 1, 1]
+                b[e, 2] += wp * u[e - 1, 2]
+            if e < i1:
+                b[e, 0] -= wp * u[e, 0]
+                b[e, 1] -= wp * u[e, 1]
+                b[e, 2] -= wp * u[e, 2]
+    # factor each run of entries joined by stiffened spans
+    e = 0
+    while e <= last:
+        if e >= last or b[e, 24] == 0.0:
+            e += 1
+            continue
+        a = e
+        while e < last and b[e, 24] != 0.0:
+            e += 1
+        z = e                    # entries a..z, spans a..z-1
+        for r in range(a, z + 1):
+            b[r, 25] = 1.0
+            wr = w[ch_pt[t, r]]
+            bl = b[r - 1, 24] * wr if r > a else 0.0
+            bu = b[r, 24] * wr if r < z else 0.0
+            # D = I + bl P_l + bu P_u; minus L C'_{r-1} with L = -bl P_l
+            for i in range(3):
+                for j in range(3):
+                    dij = 1.0 if i == j else 0.0
+                    pl = (dij - u[r - 1, i] * u[r - 1, j]) if r > a else 0.0
+                    pu = (dij - u[r, i] * u[r, j]) if r < z else 0.0
+                    mat[i, j] = dij + bl * pl + bu * pu
+            if r > a:
+                for i in range(3):
+                    for j in range(3):
+                        acc = 0.0
+                        for q in range(3):
+                            dqi = 1.0 if q == i else 0.0
+                            acc += (dqi - u[r - 1, i] * u[r - 1, q]) * b[r - 1, 6 + 3 * q + j]
+                        mat[i, j] += bl * acc
+            _inverse3(mat, inv)
+            for i in range(3):
+                for j in range(3):
+                    b[r, 15 + 3 * i + j] = inv[i, j]
+            if r < z:
+                # C'_r = inv U_r, U_r = -bu P_u
+                for i in range(3):
+                    for j in range(3):
+                        acc = 0.0
+                        for q in range(3):
+                            dqj = 1.0 if q == j else 0.0
+                            acc += inv[i, q] * (dqj - u[r, q] * u[r, j])
+                        b[r, 6 + 3 * i + j] = -bu * acc
+    _turn_solve(w, ch_pt, t, last, u, b, 0, 3)
+    for e in range(last + 1):
+        p = ch_pt[t, e]
+        if w[p] > 0.0:
+            for q in range(3):
+                x[p, q] += b[e, 3 + q] - b[e, q]
 
 
 @njit(cache=True)
@@ -885,6 +1074,7 @@ def xpbd_step(x, v, w, x0,
     u = np.empty((longest, 3))
     work_f = np.empty((11, longest))
     work_i = np.empty((4, longest), dtype=np.int64)
+    work_b = np.empty((longest, 26))
     # the groups that were taut at the end of the last (sub)step, as the first guess of the
     # active set (re-activating solve only; the chain's indices are stable from its net end)
     warm = np.zeros((n_t, longest))
@@ -967,7 +1157,7 @@ def xpbd_step(x, v, w, x0,
             _solve_net(x, x0, w, nc_i, nc_j, nc_rest, nc_alpha_t, nc_gamma, nc_denom_inv, nc_lam,
                        reverse)
             _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w_theta,
-                          cable, lam_arr, warm, work_f, work_i, u, impulse, h)
+                          cable, lam_arr, warm, work_f, work_i, work_b, u, impulse, h)
             if has_target:
                 _solve_contacts(x, x0, w, p_radius, shapes, tgt, contact, ct_lam, ct_state,
                                 ch_pt, ch_n, span_lam, span_state, cable_radius, ct_out, n_p,

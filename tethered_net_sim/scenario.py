@@ -59,6 +59,7 @@ Configuration = Literal["none", "center", "single", "double"]
 WinchMode = Literal["free", "locked", "velocity"]
 PayoutVelocity = Literal["tether", "chaser"]
 TensionActiveSet = Literal["remove_only", "remove_and_add"]
+GeometricStiffness = Literal["implicit", "explicit"]
 TetherLayoutName = Literal["threaded", "folded", "partial"]
 CONFIGURATIONS: tuple[str, ...] = typing.get_args(Configuration)
 WINCH_MODES: tuple[str, ...] = typing.get_args(WinchMode)
@@ -392,6 +393,12 @@ class SimulationParams(_Validated):
     # corrections would stretch are taken back in; remove_only: groups are only taken out
     # (the solve before the repair: light tethers chatter; README: convergence)
     tension_active_set: TensionActiveSet = "remove_and_add"
+    # how a tether correction takes the turn of the tension's direction (its geometric
+    # stiffness). explicit: about the predicted positions, as one XPBD projection does; it
+    # diverges above m l / (3 h^2) (6.3 N for the capture tether at 1 ms). implicit: about
+    # the corrected positions, stable at any tension along a straight tether; experimental
+    # (README: tether stability)
+    tether_geometric_stiffness: GeometricStiffness = "explicit"
 
     def _check_consistency(self) -> None:
         if self.output_interval_s < self.time_step_s:

@@ -160,6 +160,8 @@ class Simulation:
         self.cable[K.C_PAYOUT_ALONG] = 1.0 if wp.payout_velocity == "tether" else 0.0
         self.cable[K.C_REACTIVATE] = (1.0 if scenario.simulation.tension_active_set
                                       == "remove_and_add" else 0.0)
+        self.cable[K.C_IMPLICIT_TURN] = (1.0 if scenario.simulation.tether_geometric_stiffness
+                                         == "implicit" else 0.0)
 
         # contact with the target (none: zero shapes, and the kernel skips it)
         cp = scenario.contact
