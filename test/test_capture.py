@@ -148,9 +148,9 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="with 1 solver iteration the contact projection "
-                   "stretches the wrapped tether by ~10 % (README: convergence of the capture "
-                   "runs, issue note)")
+                   reason="the PD law's 20 N is above the tether solve's stability limit "
+                   "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by ~10 % "
+                   "(README: convergence of the capture runs, issue note)")
 def test_tether_holds_its_length_while_wrapped_on_the_target():
     """During closure the tether is reeled in against the net wrapped on the target, at up to
     tens of newtons: its elastic stretch is under 1e-4. Allow 1 % for the numerics."""

@@ -31,7 +31,7 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   # [kg/m^3] density of the tether: NOT Table 3.1's 1390. The thesis' own mass ratio
   # M_CM/M_total = 0.7 (section 3.3, with M_CM = 3 kg, M_net = 1.12 kg) leaves 0.166 kg for the
   # 88 m of perimeter tether: 1.88 g/m, i.e. 149.8 kg/m^3 at r_t = 2 mm (Table 3.1's values
-  # give 17.5 g/m, and with them the net stops short of the target: README, capture section).
+  # give 17.5 g/m, and with them the net reaches the target only at 23-24 s: README, capture section).
   density_kg_m3: 149.8
   damping_ratio: 0.1            # [-] tether damping ratio (assumption, not in the thesis)
   section_length_m: 0.1         # [m] length of one tether section: Table 3.1's l_sec
