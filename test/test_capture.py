@@ -131,6 +131,33 @@ def test_figures_read_the_mouth_where_the_net_meets_the_target_and_where_closure
     assert f["mouth_area_ratio_closure_start"] == s["mouth_area_ratio"][int(np.argmax(t >= 18.0))]
 
 
+def test_the_capture_reports_the_tether_stability_limit_and_warns_above_it(capsys, tmp_path):
+    """T* = m l / (3 h^2) (the closed form test_physics checks on a chain): 6.27 N for the
+    capture tether's 0.188 g, 0.1 m sections at 1 ms, four times that at 2 substeps. A law
+    whose T_ref (20 N for pd and gain_scheduled) is above it gets a warning naming both and
+    the remedy; open loop (no T_ref), 2 substeps (25 N) and the implicit turn get none."""
+    from tethered_net_sim.capture import tether_stability_warning as stability_warning
+    from tethered_net_sim.tether_model import transverse_stability_limit_n
+
+    gs = load_scenario("gain_scheduled")
+    m = 149.8 * np.pi * 0.002 ** 2 * 0.1
+    assert transverse_stability_limit_n(gs) == pytest.approx(m * 0.1 / (3 * 1e-3 ** 2), rel=1e-12)
+    assert transverse_stability_limit_n(gs) == pytest.approx(6.275, abs=1e-3)
+    two = load_scenario("gain_scheduled", {"simulation.substeps": 2})
+    assert transverse_stability_limit_n(two) == pytest.approx(4 * transverse_stability_limit_n(gs))
+    assert transverse_stability_limit_n(load_scenario("none")) is None
+    for name in ("pd", "gain_scheduled", "gain_scheduled_station_keeping"):
+        text = stability_warning(load_scenario(name))
+        assert "T_ref = 20 N" in text and "6.3 N" in text and "simulation.substeps" in text
+    assert stability_warning(load_scenario("open_loop")) is None
+    assert stability_warning(two) is None
+    assert stability_warning(load_scenario(
+        "pd", {"simulation.tether_geometric_stiffness": "implicit"})) is None
+    assert main(["capture", "pd", "--duration", "0.01", "--no-plots", "--quiet", "--out",
+                 str(tmp_path)]) == 0
+    assert "tnet: warning: pd: the control law holds up to T_ref = 20 N" in capsys.readouterr().err
+
+
 def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
     """The convergence figure: geometric length over L_t (1 + T/EA), minus one. Stretching
     the whole scene by 5 % (every distance, so every tether's polyline, grows by that factor)

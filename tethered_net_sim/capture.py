@@ -23,6 +23,7 @@ from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import Simulation
 from .target_model import TargetGeometry
+from .tether_model import transverse_stability_limit_n
 
 Progress = Callable[[float, float], None]
 
@@ -100,10 +101,34 @@ class CaptureResult:
             # convergence): a few 1e-5 is the tether; percent is the numerics
             "tether_excess_stretch_max": float(s["tether_excess_stretch"].max()),
             "tether_excess_stretch_time_s": float(t[int(np.argmax(s["tether_excess_stretch"]))]),
+            # above this tension the tether solve chatters at one iteration (README: Model)
+            "tether_stability_limit_n": transverse_stability_limit_n(self.scenario),
             "mouth_area_ratio_end": float(s["mouth_area_ratio"][-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
         }
+
+
+def tether_stability_warning(scenario: Scenario) -> str | None:
+    """A warning when the control law asks for more tension than the tether solve carries
+    without chattering (README, Model: stability limit), else None."""
+    sim = scenario.simulation
+    control = scenario.control
+    limit_n = transverse_stability_limit_n(scenario)
+    if (limit_n is None or control is None or control.law_config is None
+            or sim.iterations > 1 or sim.tether_geometric_stiffness == "implicit"):
+        return None
+    config = control.law_config
+    refs = [getattr(config, "t_ref_n", None)]
+    refs += [getattr(stage, "t_ref_n", None) for stage in getattr(config, "schedule", ())]
+    refs = [r for r in refs if r is not None]
+    if not refs or max(refs) <= limit_n:
+        return None
+    return (f"{scenario.name}: the control law holds up to T_ref = {max(refs):g} N, above the "
+            f"tether solve's stability limit m l / (3 h^2) = {limit_n:.1f} N (one section's "
+            f"mass and length, the substep): the tether will chatter and stretch while it "
+            f"does. Each doubling of simulation.substeps raises the limit 4 times (README: "
+            f"Model, stability limit)")
 
 
 def _value_from(t: np.ndarray, values: np.ndarray, time_s: float | None) -> float | None:

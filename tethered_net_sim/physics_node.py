@@ -33,7 +33,7 @@ from visualization_msgs.msg import MarkerArray
 
 from controllers import SpoolLimits, WinchCommand
 
-from .capture import CaptureResult, CaptureRun, warm_kernels
+from .capture import CaptureResult, CaptureRun, tether_stability_warning, warm_kernels
 from .node_main import StartupError, run_node
 from .ros_interface import (
     FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_CLOCK,
@@ -188,6 +188,9 @@ class PhysicsNode(Node):
         self.get_logger().info(
             f"scenario {scenario.name!r}: {self.run.duration_s} s of sim time in steps of "
             f"{sim.dt_s} s, {'lockstep' if self.lockstep else 'free-running'}")
+        warning = tether_stability_warning(scenario)
+        if warning is not None:
+            self.get_logger().warning(warning)
 
     def _publish(self, topic: str, msg) -> None:
         self._pubs[topic].publish(msg)

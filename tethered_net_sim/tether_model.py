@@ -15,6 +15,20 @@ from .net_model import NetModel, nominal_node_xy
 CONFIGURATIONS = ("none", "center", "single", "double")
 
 
+def transverse_stability_limit_n(scenario) -> float | None:
+    """Tension above which one XPBD projection of the tether lets its shortest transverse
+    wave grow: T* = m l / (3 h^2), m and l one section's mass and length, h the substep
+    (README, Model: stability limit). More iterations raise it (2: ~3.7 times), the
+    experimental implicit turn removes it on straight tethers. None without a tether."""
+    if scenario.configuration == "none":
+        return None
+    tp = scenario.tether
+    section_m = tp.section_length_m
+    mass_kg = tp.density_kg_m3 * np.pi * tp.radius_m ** 2 * section_m
+    h = scenario.simulation.time_step_s / scenario.simulation.substeps
+    return float(mass_kg * section_m / (3.0 * h * h))
+
+
 @dataclass(frozen=True)
 class TetherRoute:
     """Net nodes from the winch outwards: rings, then the attachment (last)."""
