@@ -139,22 +139,23 @@ def test_the_capture_reports_the_tether_stability_limit_and_warns_above_it(capsy
     from tethered_net_sim.capture import tether_stability_warning as stability_warning
     from tethered_net_sim.tether_model import transverse_stability_limit_n
 
-    gs = load_scenario("gain_scheduled")
+    gs = load_scenario("gain_scheduled", {"simulation.substeps": 1})
     m = 149.8 * np.pi * 0.002 ** 2 * 0.1
     assert transverse_stability_limit_n(gs) == pytest.approx(m * 0.1 / (3 * 1e-3 ** 2), rel=1e-12)
     assert transverse_stability_limit_n(gs) == pytest.approx(6.275, abs=1e-3)
     two = load_scenario("gain_scheduled", {"simulation.substeps": 2})
     assert transverse_stability_limit_n(two) == pytest.approx(4 * transverse_stability_limit_n(gs))
     assert transverse_stability_limit_n(load_scenario("none")) is None
+    one = {"simulation.substeps": 1}
     for name in ("pd", "gain_scheduled", "gain_scheduled_station_keeping"):
-        text = stability_warning(load_scenario(name))
+        text = stability_warning(load_scenario(name, one))
         assert "T_ref = 20 N" in text and "6.3 N" in text and "simulation.substeps" in text
-    assert stability_warning(load_scenario("open_loop")) is None
-    assert stability_warning(two) is None
+        assert stability_warning(load_scenario(name)) is None     # shipped: 2 substeps
+    assert stability_warning(load_scenario("open_loop", one)) is None
     assert stability_warning(load_scenario(
-        "pd", {"simulation.tether_geometric_stiffness": "implicit"})) is None
+        "pd", {**one, "simulation.tether_geometric_stiffness": "implicit"})) is None
     assert main(["capture", "pd", "--duration", "0.01", "--no-plots", "--quiet", "--out",
-                 str(tmp_path)]) == 0
+                 str(tmp_path), "--set", "simulation.substeps=1"]) == 0
     assert "tnet: warning: pd: the control law holds up to T_ref = 20 N" in capsys.readouterr().err
 
 
@@ -174,14 +175,19 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
         np.testing.assert_allclose(after + 1.0, 1.05 * (before + 1.0), rtol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the PD law's 20 N is above the tether solve's stability limit "
-                   "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by ~10 % "
-                   "(README: convergence of the capture runs, issue note)")
-def test_tether_holds_its_length_while_wrapped_on_the_target():
+@pytest.mark.parametrize("substeps", [
+    2,
+    pytest.param(1, marks=pytest.mark.xfail(
+        strict=True, raises=AssertionError,
+        reason="at 1 substep the PD law's 20 N is above the tether solve's stability limit "
+               "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by ~10 % (README)")),
+])
+def test_tether_holds_its_length_while_wrapped_on_the_target(substeps):
     """During closure the tether is reeled in against the net wrapped on the target, at up to
-    tens of newtons: its elastic stretch is under 1e-4. Allow 1 % for the numerics."""
-    r = run_capture(load_scenario("gain_scheduled"), duration_s=70.0)
+    tens of newtons: its elastic stretch is under 1e-4. Allow 1 % for the numerics. The
+    controlled captures run at 2 substeps (limit 25 N) for this."""
+    scenario = load_scenario("gain_scheduled", {"simulation.substeps": substeps})
+    r = run_capture(scenario, duration_s=70.0)
     assert r.figures()["tether_excess_stretch_max"] < 0.01
 
 

@@ -87,7 +87,8 @@ contact:                        # net/tether/corner-mass contact with the target
 simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 30.0              # [s] simulated time (the impact and a while after)
-  substeps: 1                   # [-] XPBD substeps per time step (README: sensitivity study)
+  substeps: 1                   # [-] XPBD substeps per time step. 1 (the controlled captures use 2): the tether
+                                # solve is stable up to m l / (3 h^2), 6.3 N here, and the free drum keeps it under 1 N
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)

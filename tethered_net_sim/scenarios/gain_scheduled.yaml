@@ -88,7 +88,8 @@ contact:                        # net/tether/corner-mass contact with the target
 simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 120.0             # [s] simulated time (Fig 4.6)
-  substeps: 1                   # [-] XPBD substeps per time step (README: sensitivity study)
+  substeps: 2                   # [-] XPBD substeps per time step. 2, not 1: the tether solve is stable up to
+                                # m l / (3 h^2), 6.3 N at 1 substep and 25 N at 2, and the PD laws hold 20 N (README: Model)
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
