@@ -66,6 +66,11 @@ def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[
             write_capture_outputs(result, Path(tmp) / f"headless{i}", plots=False)
             rec = run_graph(scenario, Path(tmp) / f"recorded{i}",
                             bag_path=bag_dir / f"{name}_{i}.mcap")
+            if rec.forced_stops:
+                print(f"  recorded run {i}: nodes that needed more than SIGINT to stop: "
+                      f"{rec.forced_stops}", flush=True)
+            print(f"  recorded run {i}: {rec.wall_time_s:.2f} s, physics node "
+                  f"{rec.report['wall_time_s']:.2f} s", flush=True)
             recorded.append(rec.wall_time_s)
             bags.append(rec.bag_path)
             for out in (run.out_dir, rec.out_dir):
