@@ -1074,7 +1074,7 @@ def xpbd_step(x, v, w, x0,
     u = np.empty((longest, 3))
     work_f = np.empty((11, longest))
     work_i = np.empty((4, longest), dtype=np.int64)
-    work_b = np.empty((longest, 26))
+    work_b = np.empty((longest if cable[C_IMPLICIT_TURN] > 0.0 else 1, 26))
     # the groups that were taut at the end of the last (sub)step, as the first guess of the
     # active set (re-activating solve only; the chain's indices are stable from its net end)
     warm = np.zeros((n_t, longest))
