@@ -397,7 +397,7 @@ class SimulationParams(_Validated):
     # stiffness). explicit: about the predicted positions, as one XPBD projection does; it
     # diverges above m l / (3 h^2) (6.3 N for the capture tether at 1 ms). implicit: about
     # the corrected positions, stable at any tension along a straight tether; experimental
-    # (README: tether stability)
+    # (README, Model: stability limit)
     tether_geometric_stiffness: GeometricStiffness = "explicit"
 
     def _check_consistency(self) -> None:
