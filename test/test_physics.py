@@ -178,9 +178,10 @@ def test_the_odd_even_transverse_mode_is_stable_at_any_tension():
     two weights, with its particles set off the line alternately by +-0.1 mm. Taking the
     tension's direction at the predicted positions, as one XPBD projection does, is for that
     mode the map y' = (1 - a)(y + h v) with a = 4 T h^2 / (m l): it diverges once a > 4/3,
-    i.e. above T = m l / (3 h^2) = 6.27 N. So without the implicit turn the mode decays at
-    0.8 of that tension and grows at 1.25 of it; with it (the default), the mode decays up to
-    1000 N, 160 times the limit (the drive's torque limit allows 480 N per tether)."""
+    i.e. above T = m l / (3 h^2) = 6.27 N. So with the explicit turn (the default) the mode
+    decays at 0.8 of that tension and grows at 1.25 of it; with the experimental implicit turn
+    it decays up to 1000 N, 160 times the limit (the drive's torque limit allows 480 N per
+    tether)."""
     limit_n = 1.88e-4 * 0.1 / (3 * 1e-3 ** 2)
     assert _odd_even_growth(0.8 * limit_n, implicit_turn=False) < 1.0
     assert _odd_even_growth(1.25 * limit_n, implicit_turn=False) > 10.0

@@ -103,7 +103,7 @@ class CaptureResult:
             "tether_excess_stretch_time_s": float(t[int(np.argmax(s["tether_excess_stretch"]))]),
             # above this tension the tether solve chatters at one iteration (README: Model)
             "tether_stability_limit_n": transverse_stability_limit_n(self.scenario),
-            "mouth_area_ratio_end": float(s["mouth_area_ratio"][-1]),
+            "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
         }

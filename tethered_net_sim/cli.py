@@ -161,17 +161,23 @@ def _target_errors():
         raise ScenarioError(str(exc), "target.urdf") from None
 
 
+def _warn_tether_stability(scenarios: list) -> None:
+    from .capture import tether_stability_warning
+
+    for scenario in scenarios:
+        warning = tether_stability_warning(scenario)
+        if warning is not None:
+            print(f"tnet: warning: {warning}", file=sys.stderr)
+
+
 def cmd_capture(args: argparse.Namespace) -> int:
-    from .capture import run_capture, tether_stability_warning
+    from .capture import run_capture
     from .capture_io import capture_report, write_capture_outputs
 
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
-    for scenario in scenarios:
-        warning = tether_stability_warning(scenario)
-        if warning is not None:
-            print(f"tnet: warning: {warning}", file=sys.stderr)
+    _warn_tether_stability(scenarios)
     out_dir = Path(args.out)
     if args.ensemble is not None:
         return _capture_ensembles(args, scenarios, out_dir)
@@ -233,7 +239,6 @@ def format_ensemble(report: dict) -> str:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
-    from .capture import tether_stability_warning
     from .graph import STOP_GRACE_S, GraphError, compare_runs, run_graph
 
     overrides = _overrides(args)
@@ -245,10 +250,8 @@ def cmd_graph(args: argparse.Namespace) -> int:
                                 "section); use 'tnet deploy' for deployments", "control")
     out_dir = Path(args.out)
     summary, status = {}, 0
+    _warn_tether_stability(scenarios)
     for scenario in scenarios:
-        warning = tether_stability_warning(scenario)
-        if warning is not None:
-            print(f"tnet: warning: {warning}", file=sys.stderr)
         run_dir = out_dir / scenario.name
         if not args.quiet:
             print(f"{scenario.name}: starting the graph (logs in {run_dir}/logs/)",

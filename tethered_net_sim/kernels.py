@@ -469,8 +469,8 @@ def _implicit_turn(x, w, ch_pt, t, n, m, g_start, g_end, g_scale, g_dl, g_len, u
     positions. For a chain's odd-even transverse mode that is the map y' = (1 - a)(y + h v)
     with a = 4 T h^2 / (m l), which diverges once a > 4/3, i.e. once the tension passes
     m l / (3 h^2): 6.3 N for 0.188 g sections of 0.1 m at 1 ms, under the PD law's 20 N
-    (README, Model: stability limit). Linearising the directions about the new positions instead
-    gives (I + W K) D = d for the corrections D, with K the tension's geometric stiffness
+    (README, Model: stability limit). Linearising the directions about the new positions
+    instead gives (I + W K) D = d for the corrections D, with K the tension's geometric stiffness
     (dlambda / l) (I - u u^T) per span: block-tridiagonal along the chain, solved here
     (Thomas, 3x3 blocks). Every tether entry but the kinematic anchor takes part and the
     drum's span is left out, so the blocks sum to zero and momentum is kept. Along a straight

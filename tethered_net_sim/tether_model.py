@@ -22,9 +22,8 @@ def transverse_stability_limit_n(scenario) -> float | None:
     experimental implicit turn removes it on straight tethers. None without a tether."""
     if scenario.configuration == "none":
         return None
-    tp = scenario.tether
-    section_m = tp.section_length_m
-    mass_kg = tp.density_kg_m3 * np.pi * tp.radius_m ** 2 * section_m
+    section_m = scenario.tether.section_length_m
+    mass_kg = scenario.tether.linear_density_kg_m * section_m   # as simulation.py's sections
     h = scenario.simulation.time_step_s / scenario.simulation.substeps
     return float(mass_kg * section_m / (3.0 * h * h))
 
