@@ -216,11 +216,11 @@ def test_an_ensemble_samples_the_launch_and_keeps_member_zero_bit_for_bit():
     """Member 0 is the scenario itself (same final state digest as a plain run); members 1
     and 2 launch at v (1 +- 1e-9) and end in other states; the summary brackets every figure
     (min <= median <= max) and counts every member's verdicts."""
-    from tethered_net_sim.capture_ensemble import launch_offsets, run_ensemble
+    from tethered_net_sim.ensemble import launch_offsets, run_capture_ensemble
 
     assert launch_offsets(5, 1e-9) == [0.0, 1e-9, -1e-9, 2e-9, -2e-9]
     scenario = load_scenario("free", {"simulation.duration_s": 3.0})
-    ensemble = run_ensemble(scenario, 3, 1e-9)
+    ensemble = run_capture_ensemble(scenario, 3, 1e-9)
     plain = run_capture(scenario)
     digests = [m["final_state_digest"] for m in ensemble.members]
     assert digests[0] == plain.final_state_digest

@@ -113,6 +113,42 @@ def test_cli_deploy_prints_json_and_writes_outputs(tmp_path, capsys):
             "tether0_max_tension_n", "perimeter_tension_C_n"} <= set(header)
 
 
+def test_a_deployment_ensemble_samples_the_launch_and_keeps_member_zero_bit_for_bit():
+    """Member 0 is the scenario itself (the final state digest of a plain run); members 1 and
+    2 launch at v (1 +- 1e-9) and end in other states; the summary brackets every index it
+    keeps (min <= median <= max), leaves out the parameters, and has no verdicts."""
+    from tethered_net_sim.ensemble import run_deployment_ensemble
+
+    scenario = load_scenario("single", {"simulation.duration_s": 2.0})
+    ensemble = run_deployment_ensemble(scenario, 3, 1e-9)
+    plain = run_deployment(scenario)
+    digests = [m["final_state_digest"] for m in ensemble.members]
+    assert digests[0] == plain.final_state_digest
+    assert len(set(digests)) == 3
+    v = scenario.initial_conditions.corner_mass_speed_m_s
+    assert [m["corner_mass_speed_m_s"] for m in ensemble.members] == [
+        v, v * (1 + 1e-9), v * (1 - 1e-9)]
+    assert ensemble.members[0]["figures"]["peak_area_ratio"] == plain.indices["peak_area_ratio"]
+    summary = ensemble.summary()
+    assert summary["verdicts"] == {}
+    assert "peak_area_ratio" in summary["figures"] and "tether0_max_tension_n" in summary["figures"]
+    assert "plane_z_m" not in summary["figures"] and "wall_time_s" not in summary["figures"]
+    for key, stats in summary["figures"].items():
+        if stats is not None:
+            assert stats["min"] <= stats["median"] <= stats["max"], key
+
+
+def test_cli_deploy_ensemble_writes_json_and_rejects_a_bad_spread(tmp_path, capsys):
+    rc = main(["deploy", "double", "--duration", "0.5", "--ensemble", "2", "--out",
+               str(tmp_path), "--json", "--quiet"])
+    assert rc == 0
+    report = json.loads(capsys.readouterr().out)["double"]
+    assert report["members"] == 2 and len(report["runs"]) == 2
+    assert json.loads((tmp_path / "double" / "ensemble.json").read_text()) == report
+    assert main(["deploy", "double", "--ensemble", "2", "--spread", "0", "--quiet"]) == 2
+    assert "--spread" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("argv, message", [
     (["deploy", "triple"], "no such scenario"),
     (["deploy", "double", "--set", "net.mesh_length_m=0.7"], "net.mesh_length_m"),

@@ -94,6 +94,10 @@ def cmd_deploy(args: argparse.Namespace) -> int:
     names = list(THESIS_CONFIGURATIONS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
     out_dir = Path(args.out)
+    if args.ensemble is not None:
+        from .ensemble import run_deployment_ensemble
+
+        return _ensembles(args, scenarios, out_dir, run_deployment_ensemble)
     results = []
     for scenario in scenarios:
         progress = _Progress(scenario.name, enabled=not args.quiet)
@@ -180,7 +184,9 @@ def cmd_capture(args: argparse.Namespace) -> int:
     _warn_tether_stability(scenarios)
     out_dir = Path(args.out)
     if args.ensemble is not None:
-        return _capture_ensembles(args, scenarios, out_dir)
+        from .ensemble import run_capture_ensemble
+
+        return _ensembles(args, scenarios, out_dir, run_capture_ensemble)
     summary = {}
     for scenario in scenarios:
         progress = _Progress(scenario.name, enabled=not args.quiet)
@@ -198,16 +204,16 @@ def cmd_capture(args: argparse.Namespace) -> int:
     return 0
 
 
-def _capture_ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path) -> int:
-    from .capture_ensemble import run_ensemble
-
+def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner) -> int:
+    """Run an ensemble of each scenario with ``runner`` (ensemble.run_*_ensemble), print each
+    summary and write it to <out>/<name>/ensemble.json."""
     summary = {}
     for scenario in scenarios:
         def progress_for(k: int, name: str = scenario.name):
             return _Progress(f"{name} [{k + 1}/{args.ensemble}]", enabled=not args.quiet)
 
         with _target_errors():
-            result = run_ensemble(scenario, args.ensemble, args.spread, progress_for=progress_for)
+            result = runner(scenario, args.ensemble, args.spread, progress_for=progress_for)
         report = result.summary()
         run_dir = out_dir / scenario.name
         run_dir.mkdir(parents=True, exist_ok=True)
@@ -222,18 +228,19 @@ def _capture_ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path)
 
 
 def format_ensemble(report: dict) -> str:
-    """Verdict counts and the spread of the key figures of an ensemble (capture_ensemble)."""
+    """Verdict counts (captures) and the spread of the key figures of an ensemble."""
     lines = [f"{report['scenario']}: {report['members']} launches, corner speed changed by "
              f"0, +-{report['spread']:g}, +-{2 * report['spread']:g}, ... (relative)"]
     for name, counts in report["verdicts"].items():
         lines.append(f"  {name:<14} passed {counts['passed']}, failed {counts['failed']}"
                      + (f", undecided {counts['undecided']}" if counts["undecided"] else ""))
-    lines.append(f"  key figures:{'':<19} {'median':>10} {'min':>10} {'max':>10}")
+    width = max([28, *(len(key) for key in report["figures"])])
+    lines.append(f"  {'key figures:':<{width + 2}} {'median':>10} {'min':>10} {'max':>10}")
     for key, stats in report["figures"].items():
         if stats is None:
-            lines.append(f"    {key:<28} {'-':>10}")
+            lines.append(f"    {key:<{width}} {'-':>10}")
             continue
-        lines.append(f"    {key:<28} {_fmt(stats['median']):>10} {_fmt(stats['min']):>10} "
+        lines.append(f"    {key:<{width}} {_fmt(stats['median']):>10} {_fmt(stats['min']):>10} "
                      f"{_fmt(stats['max']):>10}")
     return "\n".join(lines)
 
@@ -386,6 +393,16 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_ensemble_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ensemble", type=int, default=None, metavar="N",
+                   help="run N launches that differ by a tiny change of the corner speed and "
+                   "print the spread of the figures (and the verdict counts of a capture; "
+                   "README: convergence); writes ensemble.json, no plots")
+    p.add_argument("--spread", type=float, default=1e-9, metavar="S",
+                   help="relative change of the corner speed between ensemble members "
+                   "(default 1e-9)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tnet", description="Tethered-net debris capture simulator (thesis reproduction).")
@@ -399,6 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (same as --set simulation.duration_s=S)")
     p.add_argument("--out", default="out/deploy", help="output folder (default out/deploy)")
+    _add_ensemble_arguments(p)
     p.add_argument("--json", action="store_true", help="print the indices as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -416,13 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="T1,T2,..", help="times [s] of the Fig 4.7-style snapshots "
                    "(default 50,80,120; those past the end are taken at the end)")
     p.add_argument("--out", default="out/capture", help="output folder (default out/capture)")
-    p.add_argument("--ensemble", type=int, default=None, metavar="N",
-                   help="run N launches that differ by a tiny change of the corner speed and "
-                   "print the spread of the figures and the verdict counts (README: "
-                   "convergence); writes ensemble.json, no plots")
-    p.add_argument("--spread", type=float, default=1e-9, metavar="S",
-                   help="relative change of the corner speed between ensemble members "
-                   "(default 1e-9)")
+    _add_ensemble_arguments(p)
     p.add_argument("--json", action="store_true", help="print verdicts and figures as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")

@@ -25,6 +25,7 @@ class DeploymentResult:
     indices: dict[str, object]
     wall_time_s: float = 0.0
     perimeter_point_nodes: dict[str, int] = field(default_factory=dict)
+    final_state_digest: str = ""          # Simulation.state_digest() at the end
 
 
 def perimeter_point_rings(sim: Simulation) -> dict[str, int]:
@@ -155,12 +156,13 @@ def run_deployment(scenario: Scenario,
         series = rec.arrays()
         indices = deployment_indices(scenario, series, sim)
         points = rec.points
+        digest = sim.state_digest()
     wall = time.perf_counter() - wall0
     indices["wall_time_s"] = wall
     indices["real_time_factor"] = sim_p.duration_s / wall if wall > 0 else float("inf")
     return DeploymentResult(name=scenario.name, configuration=scenario.configuration,
                             series=series, indices=indices, wall_time_s=wall,
-                            perimeter_point_nodes=points)
+                            perimeter_point_nodes=points, final_state_digest=digest)
 
 
 def write_series_csv(result: DeploymentResult, path: Path) -> Path:
