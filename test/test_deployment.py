@@ -170,6 +170,24 @@ def test_cli_deploy_ensemble_writes_json_and_rejects_a_bad_spread(tmp_path, caps
     assert "--spread" in capsys.readouterr().err
 
 
+def test_a_run_that_stops_says_when_and_why_and_an_ensemble_keeps_it_as_a_sample(tmp_path,
+                                                                                 capsys):
+    """A drum paying out at 52 m/s exhausts the tether particle pool (sized for 12 m/s) at
+    about 0.5 s: the CLI says when and why in one line and exits with 1; an ensemble records
+    each stopped member and summarises the others (here none)."""
+    argv = ["deploy", "double", "--duration", "2", "--quiet", "--no-plots", "--out",
+            str(tmp_path), "--set", "winch.mode=velocity", "--set", "winch.max_rate_rad_s=1000",
+            "--set", "winch.commanded_rate_rad_s=-1000"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert "tnet: error: the run stopped: t = 0." in err and "pool is exhausted" in err
+    assert "Traceback" not in err
+    assert main(argv + ["--ensemble", "2", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)["double"]
+    assert [s["launch_change"] for s in report["stopped"]] == [0.0, 1e-9]
+    assert report["figures"] == {} and "pool is exhausted" in report["runs"][1]["stopped"]
+
+
 @pytest.mark.parametrize("argv, message", [
     (["deploy", "triple"], "no such scenario"),
     (["deploy", "double", "--set", "net.mesh_length_m=0.7"], "net.mesh_length_m"),

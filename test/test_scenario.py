@@ -544,7 +544,10 @@ def test_capture_scenario_loads(name):
     assert s.contact == ContactParams()
     assert s.metrics == MetricsParams()
     assert s.initial_conditions == InitialConditions()  # Table 4.1 = Table 3.2
-    assert s.net == NetParams() and s.winch == Scenario().winch
+    assert s.net == NetParams()
+    # free's drum runs free for 30 s: it pays out energy-safe (the YAML says why)
+    assert s.winch == dataclasses.replace(
+        Scenario().winch, payout_velocity="chaser" if name == "free" else "tether")
     # the tether's density follows the thesis' mass ratio 0.7, not Table 3.1 (the YAML says why)
     assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8)
     assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, load_scenario,
                        parse_override)
+from .errors import SimulationError
 from .target_model import TargetModelError
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")
@@ -231,6 +232,9 @@ def format_ensemble(report: dict) -> str:
     """Verdict counts (captures) and the spread of the key figures of an ensemble."""
     lines = [f"{report['scenario']}: {report['members']} launches, corner speed changed by "
              f"0, +-{report['spread']:g}, +-{2 * report['spread']:g}, ... (relative)"]
+    if report["stopped"]:
+        lines.append(f"  {len(report['stopped'])} of {report['members']} runs stopped (figures "
+                     f"and verdicts are over the others): {report['stopped'][0]['reason']}")
     for name, counts in report["verdicts"].items():
         lines.append(f"  {name:<14} passed {counts['passed']}, failed {counts['failed']}"
                      + (f", undecided {counts['undecided']}" if counts["undecided"] else ""))
@@ -517,6 +521,9 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"tnet: error: {exc}", file=sys.stderr)
         return 2
+    except SimulationError as exc:
+        print(f"tnet: error: the run stopped: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("tnet: interrupted", file=sys.stderr)
         return 130

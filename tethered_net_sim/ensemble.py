@@ -16,6 +16,7 @@ import statistics
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
+from .errors import SimulationError
 from .scenario import Scenario, ScenarioError
 
 #: largest relative change a member's launch may get: beyond it the members are different
@@ -63,25 +64,29 @@ def member_scenarios(scenario: Scenario, members: int, spread: float
 class EnsembleResult:
     scenario_name: str
     spread: float
-    members: list[dict]   # per member: launch change, figures, verdicts, digest, wall time
+    members: list[dict]   # per member: launch change, figures, verdicts, digest, wall time;
+    #                       a member whose run stopped has "stopped" (the reason) instead
 
     def summary(self) -> dict:
-        """Median, min and max of each figure over the members (those where it is defined),
-        and each verdict's counts."""
+        """Median, min and max of each figure over the members that ran to the end (those
+        where it is defined), each verdict's counts over them, and the members that stopped."""
+        ran = [m for m in self.members if "stopped" not in m]
         figures = {}
-        for key in self.members[0]["figures"]:
-            values = [m["figures"].get(key) for m in self.members]
+        for key in (ran[0]["figures"] if ran else ()):
+            values = [m["figures"].get(key) for m in ran]
             values = [v for v in values if v is not None and not math.isnan(v)]
             figures[key] = ({"median": statistics.median(values), "min": min(values),
                              "max": max(values), "members": len(values)} if values else None)
         verdicts = {}
-        for key in self.members[0]["verdicts"]:
-            passed = [m["verdicts"][key]["passed"] for m in self.members]
+        for key in (ran[0]["verdicts"] if ran else ()):
+            passed = [m["verdicts"][key]["passed"] for m in ran]
             verdicts[key] = {"passed": passed.count(True), "failed": passed.count(False),
                              "undecided": passed.count(None)}
+        stopped = [{"launch_change": m["launch_change"], "reason": m["stopped"]}
+                   for m in self.members if "stopped" in m]
         return {"scenario": self.scenario_name, "members": len(self.members),
                 "spread": self.spread, "figures": figures, "verdicts": verdicts,
-                "runs": self.members}
+                "stopped": stopped, "runs": self.members}
 
 
 def _member(offset: float, scenario: Scenario, figures: dict, verdicts: dict, digest: str,
@@ -90,6 +95,13 @@ def _member(offset: float, scenario: Scenario, figures: dict, verdicts: dict, di
             "corner_mass_speed_m_s": scenario.initial_conditions.corner_mass_speed_m_s,
             "figures": figures, "verdicts": verdicts, "final_state_digest": digest,
             "wall_time_s": wall_time_s}
+
+
+def _stopped(offset: float, scenario: Scenario, exc: SimulationError) -> dict:
+    """A member whose run stopped: one sample of the launch all the same, so it is kept."""
+    return {"launch_change": offset,
+            "corner_mass_speed_m_s": scenario.initial_conditions.corner_mass_speed_m_s,
+            "stopped": str(exc)}
 
 
 def deployment_figures(indices: dict) -> dict:
@@ -109,7 +121,11 @@ def run_capture_ensemble(scenario: Scenario, members: int, spread: float = 1e-9,
 
     out = []
     for k, (offset, member) in enumerate(member_scenarios(scenario, members, spread)):
-        result = run_capture(member, progress=progress_for(k) if progress_for else None)
+        try:
+            result = run_capture(member, progress=progress_for(k) if progress_for else None)
+        except SimulationError as exc:
+            out.append(_stopped(offset, member, exc))
+            continue
         out.append(_member(offset, member, result.figures(), result.verdicts.to_dict(),
                            result.final_state_digest, result.wall_time_s))
     return EnsembleResult(scenario.name, spread, out)
@@ -124,7 +140,11 @@ def run_deployment_ensemble(scenario: Scenario, members: int, spread: float = 1e
 
     out = []
     for k, (offset, member) in enumerate(member_scenarios(scenario, members, spread)):
-        result = run_deployment(member, progress=progress_for(k) if progress_for else None)
+        try:
+            result = run_deployment(member, progress=progress_for(k) if progress_for else None)
+        except SimulationError as exc:
+            out.append(_stopped(offset, member, exc))
+            continue
         out.append(_member(offset, member, deployment_figures(result.indices), {},
                            result.final_state_digest, result.wall_time_s))
     return EnsembleResult(scenario.name, spread, out)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels as K
+from .errors import SimulationError
 from .net_model import NetModel, build_net
 from .rigid_world import RigidWorld
 from .scenario import Scenario, ScenarioError
@@ -266,9 +267,12 @@ class Simulation:
             self.ct_state, self.span_lam, self.span_state, self.ct_out,
             self.dt_s, self.n_substeps, self.n_iterations)
         if status != K.OK:
-            raise RuntimeError(
-                "tether particle pool exhausted: more tether paid out than the duration "
-                f"given to Simulation() allows (status {status}); pass a longer duration")
+            raise SimulationError(
+                f"t = {self.time_s:.3f} s: the tether particle pool is exhausted (status "
+                f"{status}): the drum has paid out faster than {POOL_SPOOL_RATE_M_S:g} m/s "
+                "on average over the run, the budget that sizes the pool (a free drum that "
+                "runs away does this: README, known limitations; so does running a "
+                "Simulation() for longer than the duration it was made for)")
         inv_dt = 1.0 / self.dt_s
         # (one tether: skip the numpy reduction, which costs more than the step's arithmetic)
         j = self.impulse[0] if self.n_tethers == 1 else self.impulse.sum(axis=0)

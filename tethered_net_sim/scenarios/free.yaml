@@ -55,8 +55,12 @@ winch:                          # winch drum on the chaser (Table 3.1)
   max_rate_rad_s: 200.0         # [rad/s] drum rate limit
   free_damping_n_m_s: 0.0       # [N m s/rad] bearing drag of the free drum (thesis: none; a
                                 # sensitivity parameter)
-  payout_velocity: tether       # tether: a paid-out section moves with the tether (as off a turning drum;
-                                # adds its kinetic energy); chaser: starts at the chaser's velocity (README)
+  # chaser here, not tether as elsewhere: a section paid out starts at the chaser's velocity, so
+  # paying out can only lose energy. The tether rule (a section leaves with the tether's speed)
+  # adds energy (README: known limitations), and with the drum free for all 30 s it ran away
+  # after the impact in 4 of 5 launches 1e-9 apart (to 17-43 m/s; at 2 substeps 3 of 9
+  # exhausted the particle pool). The controlled captures' drum is free only until 15 s.
+  payout_velocity: chaser       # tether | chaser (README)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
