@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from _ensemble import check_cli_writes_the_ensemble, check_samples_of_the_launch
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_criteria import (ENCLOSED_FRACTION, enclosure_fraction,
                                                evaluate_capture, net_triangles)
@@ -240,27 +241,13 @@ def test_an_ensemble_samples_the_launch_and_keeps_member_zero_bit_for_bit():
     scenario = load_scenario("free", {"simulation.duration_s": 3.0})
     ensemble = run_capture_ensemble(scenario, 3, 1e-9)
     plain = run_capture(scenario)
-    digests = [m["final_state_digest"] for m in ensemble.members]
-    assert digests[0] == plain.final_state_digest
-    assert len(set(digests)) == 3
-    v = scenario.initial_conditions.corner_mass_speed_m_s
-    assert [m["corner_mass_speed_m_s"] for m in ensemble.members] == [
-        v, v * (1 + 1e-9), v * (1 - 1e-9)]
-    summary = ensemble.summary()
-    for key, stats in summary["figures"].items():
-        if stats is not None:
-            assert stats["min"] <= stats["median"] <= stats["max"], key
+    summary = check_samples_of_the_launch(ensemble, plain.final_state_digest, scenario)
     for counts in summary["verdicts"].values():
         assert counts["passed"] + counts["failed"] + counts["undecided"] == 3
 
 
 def test_capture_cli_ensemble_writes_json_and_rejects_bad_options(tmp_path, capsys):
-    rc = main(["capture", "free", "--duration", "1", "--ensemble", "2", "--out",
-               str(tmp_path), "--json", "--quiet"])
-    assert rc == 0
-    report = json.loads(capsys.readouterr().out)["free"]
-    assert report["members"] == 2 and len(report["runs"]) == 2
-    assert json.loads((tmp_path / "free" / "ensemble.json").read_text()) == report
+    check_cli_writes_the_ensemble(main, "capture", "free", 1, tmp_path, capsys)
     assert main(["capture", "free", "--ensemble", "0", "--out", str(tmp_path), "--quiet"]) == 2
     assert "--ensemble" in capsys.readouterr().err
     assert main(["capture", "free", "--ensemble", "2", "--spread", "0.1", "--out",

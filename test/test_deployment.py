@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from _ensemble import check_cli_writes_the_ensemble, check_samples_of_the_launch
 from tethered_net_sim import kernels as K
 from tethered_net_sim.cli import main
 from tethered_net_sim.deployment import run_deployment
@@ -143,29 +144,15 @@ def test_a_deployment_ensemble_samples_the_launch_and_keeps_member_zero_bit_for_
     scenario = load_scenario("single", {"simulation.duration_s": 2.0})
     ensemble = run_deployment_ensemble(scenario, 3, 1e-9)
     plain = run_deployment(scenario)
-    digests = [m["final_state_digest"] for m in ensemble.members]
-    assert digests[0] == plain.final_state_digest
-    assert len(set(digests)) == 3
-    v = scenario.initial_conditions.corner_mass_speed_m_s
-    assert [m["corner_mass_speed_m_s"] for m in ensemble.members] == [
-        v, v * (1 + 1e-9), v * (1 - 1e-9)]
+    summary = check_samples_of_the_launch(ensemble, plain.final_state_digest, scenario)
     assert ensemble.members[0]["figures"]["peak_area_ratio"] == plain.indices["peak_area_ratio"]
-    summary = ensemble.summary()
     assert summary["verdicts"] == {}
     assert "peak_area_ratio" in summary["figures"] and "tether0_max_tension_n" in summary["figures"]
     assert "plane_z_m" not in summary["figures"] and "wall_time_s" not in summary["figures"]
-    for key, stats in summary["figures"].items():
-        if stats is not None:
-            assert stats["min"] <= stats["median"] <= stats["max"], key
 
 
 def test_cli_deploy_ensemble_writes_json_and_rejects_a_bad_spread(tmp_path, capsys):
-    rc = main(["deploy", "double", "--duration", "0.5", "--ensemble", "2", "--out",
-               str(tmp_path), "--json", "--quiet"])
-    assert rc == 0
-    report = json.loads(capsys.readouterr().out)["double"]
-    assert report["members"] == 2 and len(report["runs"]) == 2
-    assert json.loads((tmp_path / "double" / "ensemble.json").read_text()) == report
+    check_cli_writes_the_ensemble(main, "deploy", "double", 0.5, tmp_path, capsys)
     assert main(["deploy", "double", "--ensemble", "2", "--spread", "0", "--quiet"]) == 2
     assert "--spread" in capsys.readouterr().err
 

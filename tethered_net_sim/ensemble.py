@@ -112,6 +112,22 @@ def deployment_figures(indices: dict) -> dict:
     return {k: (None if indices[k] is None else float(indices[k])) for k in keys}
 
 
+def _run_members(scenario: Scenario, members: int, spread: float,
+                 progress_for: Callable[[int], Progress | None] | None,
+                 run_one: Callable[[Scenario, Progress | None], tuple]) -> EnsembleResult:
+    """Each member through ``run_one(member, progress)`` -> (figures, verdicts, digest, wall
+    time); a member whose run stops is kept as stopped."""
+    out = []
+    for k, (offset, member) in enumerate(member_scenarios(scenario, members, spread)):
+        try:
+            ran = run_one(member, progress_for(k) if progress_for else None)
+        except SimulationError as exc:
+            out.append(_stopped(offset, member, exc))
+            continue
+        out.append(_member(offset, member, *ran))
+    return EnsembleResult(scenario.name, spread, out)
+
+
 def run_capture_ensemble(scenario: Scenario, members: int, spread: float = 1e-9, *,
                          progress_for: Callable[[int], Progress | None] | None = None
                          ) -> EnsembleResult:
@@ -119,16 +135,12 @@ def run_capture_ensemble(scenario: Scenario, members: int, spread: float = 1e-9,
     deterministic. ``progress_for(k)`` gives member k's progress callback."""
     from .capture import run_capture
 
-    out = []
-    for k, (offset, member) in enumerate(member_scenarios(scenario, members, spread)):
-        try:
-            result = run_capture(member, progress=progress_for(k) if progress_for else None)
-        except SimulationError as exc:
-            out.append(_stopped(offset, member, exc))
-            continue
-        out.append(_member(offset, member, result.figures(), result.verdicts.to_dict(),
-                           result.final_state_digest, result.wall_time_s))
-    return EnsembleResult(scenario.name, spread, out)
+    def run_one(member: Scenario, progress: Progress | None) -> tuple:
+        result = run_capture(member, progress=progress)
+        return (result.figures(), result.verdicts.to_dict(), result.final_state_digest,
+                result.wall_time_s)
+
+    return _run_members(scenario, members, spread, progress_for, run_one)
 
 
 def run_deployment_ensemble(scenario: Scenario, members: int, spread: float = 1e-9, *,
@@ -138,13 +150,9 @@ def run_deployment_ensemble(scenario: Scenario, members: int, spread: float = 1e
     A deployment has no verdicts: its members carry the varying indices as figures."""
     from .deployment import run_deployment
 
-    out = []
-    for k, (offset, member) in enumerate(member_scenarios(scenario, members, spread)):
-        try:
-            result = run_deployment(member, progress=progress_for(k) if progress_for else None)
-        except SimulationError as exc:
-            out.append(_stopped(offset, member, exc))
-            continue
-        out.append(_member(offset, member, deployment_figures(result.indices), {},
-                           result.final_state_digest, result.wall_time_s))
-    return EnsembleResult(scenario.name, spread, out)
+    def run_one(member: Scenario, progress: Progress | None) -> tuple:
+        result = run_deployment(member, progress=progress)
+        return (deployment_figures(result.indices), {}, result.final_state_digest,
+                result.wall_time_s)
+
+    return _run_members(scenario, members, spread, progress_for, run_one)
