@@ -97,8 +97,8 @@ def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
                                                "the snap passes it in nearby launches"))])
 def test_center_snaps_taut_without_a_tension_blow_up(substeps):
     """When center's paid-out main leg goes taut again (about 19 s, as the net outruns the
-    drum) the tension must stay under the tether solve's stability limit T* = m l / (3 h^2),
-    or the unstable mode grows and its kicks spin the free drum up. Five launches 1e-9 apart (one run is one sample: the snap's peak moves
+    drum) its tension must stay under the tether solve's stability limit T* = m l / (3 h^2)
+    and the free drum must not be kicked into running away. Five launches 1e-9 apart (one run is one sample: the snap's peak moves
     with the launch): at the shipped 2 substeps (T* 232 N) each stays under T* and the drum
     under 10 m/s (a healthy run pays out at most 4.3 m/s); at 1 substep (58 N) launches reach
     330-945 N and 40-90 m/s (README: deployment, ensembles)."""
