@@ -328,7 +328,8 @@ def test_nodes_that_hang_on_sigint_are_ended_and_named():
         for label, code in ignore.items()}
     for p in procs.values():
         assert p.stdout.readline().strip() == "ready"
-    forced = _stop(procs, grace_s=0.5)
+    # 2 s, not less: a loaded machine once took over 0.5 s to end the clean process on SIGINT
+    forced = _stop(procs, grace_s=2.0)
     assert forced == {"ignores_int": "SIGTERM", "ignores_both": "SIGKILL"}
     assert procs["clean"].returncode != 0 and procs["ignores_int"].returncode == -signal.SIGTERM
     assert procs["ignores_both"].returncode == -signal.SIGKILL
