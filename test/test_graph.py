@@ -319,7 +319,10 @@ def test_nodes_that_hang_on_sigint_are_ended_and_named():
     more than SIGINT is reported by label with the signal that ended it (`tnet graph` warns)."""
     from tethered_net_sim.graph import _stop
 
-    ignore = {"clean": "pass", "ignores_int": "signal.signal(signal.SIGINT, signal.SIG_IGN)",
+    # "clean" sets Python's own SIGINT handler: a process started from a background job
+    # inherits SIGINT ignored (POSIX), and so would need SIGTERM too
+    ignore = {"clean": "signal.signal(signal.SIGINT, signal.default_int_handler)",
+              "ignores_int": "signal.signal(signal.SIGINT, signal.SIG_IGN)",
               "ignores_both": "signal.signal(signal.SIGINT, signal.SIG_IGN); "
                               "signal.signal(signal.SIGTERM, signal.SIG_IGN)"}
     procs = {label: subprocess.Popen(
@@ -328,8 +331,7 @@ def test_nodes_that_hang_on_sigint_are_ended_and_named():
         for label, code in ignore.items()}
     for p in procs.values():
         assert p.stdout.readline().strip() == "ready"
-    # 2 s, not less: a loaded machine once took over 0.5 s to end the clean process on SIGINT
-    forced = _stop(procs, grace_s=2.0)
+    forced = _stop(procs, grace_s=0.5)
     assert forced == {"ignores_int": "SIGTERM", "ignores_both": "SIGKILL"}
     assert procs["clean"].returncode != 0 and procs["ignores_int"].returncode == -signal.SIGTERM
     assert procs["ignores_both"].returncode == -signal.SIGKILL

@@ -401,3 +401,31 @@ def test_a_bundle_with_a_part_missing_waits_for_it_without_blocking_the_node(ros
     pubs[3].publish(msgs[3])
     drain(executor, 0.5)
     assert answers == [0]
+
+
+def test_a_run_that_stops_is_logged_in_one_line_and_exits_with_1(ros, capfd):
+    """When the model cannot go on (here: a SimulationError raised at step 100, as an
+    exhausted particle pool raises it) the physics node logs when and why and its run gives
+    exit code 1, with no traceback."""
+    from tethered_net_sim.errors import SimulationError
+    from tethered_net_sim.physics_node import run_physics
+
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.5,
+                                       controller_timeout_s=0.05, startup_timeout_s=0.0,
+                                       marker_period_s=0.0)))
+    sim = physics.run.sim
+    step = sim.step
+
+    def failing_step():
+        if sim.step_count == 100:
+            raise SimulationError("t = 0.100 s: the tether particle pool is exhausted")
+        step()
+
+    sim.step = failing_step
+    assert run_physics(physics, executor) == 1
+    assert sim.step_count == 100
+    err = capfd.readouterr().err
+    assert "the run stopped: t = 0.100 s: the tether particle pool is exhausted" in err
+    assert "Traceback" not in err
+

@@ -34,6 +34,7 @@ from visualization_msgs.msg import MarkerArray
 from controllers import SpoolLimits, WinchCommand
 
 from .capture import CaptureResult, CaptureRun, tether_stability_warning, warm_kernels
+from .errors import SimulationError
 from .node_main import StartupError, run_node
 from .ros_interface import (
     FRAME_CHASER, FRAME_TARGET, FRAME_WORLD, KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_CLOCK,
@@ -544,13 +545,25 @@ class PhysicsNode(Node):
         return super().destroy_node()
 
 
+def run_physics(node: PhysicsNode, executor) -> int:
+    """Warm the kernels, wait for the controllers, step to the end. A run the model cannot
+    continue (SimulationError: the tether particle pool exhausted) is logged in one line, as
+    `tnet` reports it, and gives exit code 1 instead of a traceback."""
+    warm_kernels(node.scenario)     # while discovery matches the controllers
+    node.wait_for_controllers(executor)
+    try:
+        node.run_to_end(executor)
+    except SimulationError as err:
+        node.get_logger().error(f"the run stopped: {err}")
+        return 1
+    return 0
+
+
 def main(args=None) -> int:
-    def body(node: PhysicsNode) -> None:
+    def body(node: PhysicsNode) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        warm_kernels(node.scenario)     # while discovery matches the controllers
-        node.wait_for_controllers(executor)
-        node.run_to_end(executor)
+        return run_physics(node, executor)
 
     return run_node(PhysicsNode, body, args)
 
