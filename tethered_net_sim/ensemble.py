@@ -1,9 +1,10 @@
 """Ensembles of runs whose launches differ by a tiny change of the corner speed.
 
 Deployments and captures are sensitive to their launch: a relative change of 1e-9 in the
-corner masses' speed moves single's peak mouth area by up to 0.2, and a capture's chaser drift,
+corner masses' speed moves a deployment's peak mouth area by 0.01-0.03 as shipped and by up
+to 0.2 in a partial layout, sets off or spares a blow-up, and moves a capture's chaser drift,
 tension and torque peaks and containment verdict as much as the solver settings do (README:
-deployment, and convergence of the capture runs). One run is then one sample, and what runs
+deployment ensembles, and convergence of the capture runs). One run is then one sample, and what runs
 can be compared on is the spread of their figures and how often each verdict passes. Member k
 launches at v (1 + d_k), with d = 0, +s, -s, +2s, -2s, ... for a spread s: deterministic, and
 member 0 is the scenario itself, bit for bit.
