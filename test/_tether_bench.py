@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from tethered_net_sim import kernels as K
+from tethered_net_sim.scenario import SimulationParams
 
 WEIGHT_A, WEIGHT_B = 0, 1
 
@@ -58,6 +59,8 @@ class TetherBench:
         self.cable[K.C_PAYOUT_ALONG] = 1.0
         self.cable[K.C_REACTIVATE] = 1.0 if reactivate else 0.0
         self.cable[K.C_IMPLICIT_TURN] = 1.0 if implicit_turn else 0.0
+        # the scenarios' default passes that may add groups (SimulationParams.tension_add_rounds)
+        self.cable[K.C_ADD_ROUNDS] = SimulationParams().tension_add_rounds
         free = np.arange(cap - 1, used_slots - 1, -1, dtype=np.int64)
         self.pool = np.zeros(cap, dtype=np.int64)
         self.pool[: len(free)] = free

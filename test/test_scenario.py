@@ -82,6 +82,7 @@ THESIS_DEFAULTS = {
         "substeps": 1,
         "iterations": 1,
         "tension_active_set": "remove_and_add",
+        "tension_add_rounds": 2,
         "tether_geometric_stiffness": "explicit",
         "output_interval_s": 0.05,
     },

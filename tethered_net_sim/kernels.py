@@ -51,11 +51,11 @@ C_RADIUS = 7        # tether radius: its sections' capsule radius for contact
 C_PAYOUT_ALONG = 8  # 1: a paid-out section moves with the tether's speed along it; 0: the anchor's
 C_REACTIVATE = 9    # 1: the tension-only solve also takes slack groups back in (README)
 C_IMPLICIT_TURN = 10  # 1: the tension's turn of direction is taken implicitly (README)
-CABLE_FIELDS = 11
 # passes of the re-activating solve that may add groups; later passes only remove, so the
 # solve ends (adding and removing can cycle where the chain folds back on itself, and a
 # group added next to a run stretches its slack neighbour in turn, one per pass)
-ADD_ROUNDS = 2
+C_ADD_ROUNDS = 11
+CABLE_FIELDS = 12
 
 # return codes
 OK = 0
@@ -164,7 +164,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     a group whose solution would push is taken out and the chain solved again. With
     cable[C_REACTIVATE] the first guess also holds the groups in `warm` (taut at the end of the
     last substep), and a slack group that the others' corrections would stretch is taken back
-    in (the active set can then grow as well as shrink, for ADD_ROUNDS passes). Tethers couple
+    in (the active set can then grow as well as shrink, for cable[C_ADD_ROUNDS] passes). Tethers couple
     to each other, to the net and through the shared winch angle by the outer Gauss-Seidel loop.
     work_f: (11, cap) float scratch, work_i: (4, cap) int scratch, u: (cap, 3) span directions,
     work_b: (cap, 26) scratch of the implicit turn (_implicit_turn).
@@ -187,6 +187,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     g_jwj = work_f[10]
     reactivate = cable[C_REACTIVATE] > 0.0
     implicit_turn = cable[C_IMPLICIT_TURN] > 0.0
+    add_rounds = int(cable[C_ADD_ROUNDS])
     g_start = work_i[0]
     g_end = work_i[1]
     g_dirty = work_i[2]
@@ -266,7 +267,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
         for g in range(m):
             g_dirty[g] = 1
             g_seen[g] = -1
-        for attempt in range(m + ADD_ROUNDS + 1):
+        for attempt in range(m + add_rounds + 1):
             g = 0
             while g < m:
                 if g_scale[g] == 0.0:
@@ -323,7 +324,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                         g_scale[g2] = 0.0
                         g_dirty[g2] = 1
                         changed = True
-                elif reactivate and attempt < ADD_ROUNDS and lam_arr[t, g_start[g2]] == 0.0:
+                elif reactivate and attempt < add_rounds and lam_arr[t, g_start[g2]] == 0.0:
                     # a slack group that its neighbours' corrections would stretch past its
                     # rest length takes tension; without this the active set only shrinks,
                     # and a light chain chatters (README: convergence). Stretches below

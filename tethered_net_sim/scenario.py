@@ -393,6 +393,10 @@ class SimulationParams(_Validated):
     # corrections would stretch are taken back in; remove_only: groups are only taken out
     # (the solve before the repair: light tethers chatter; README: convergence)
     tension_active_set: TensionActiveSet = "remove_and_add"
+    # passes of remove_and_add in which slack groups may be taken back in (later passes only
+    # take groups out, so the solve ends). 2 leaves a snap half-solved: a wave that makes many
+    # groups taut in one step needs more (README: deployment ensembles)
+    tension_add_rounds: int = _param(2, ge=0)
     # how a tether correction takes the turn of the tension's direction (its geometric
     # stiffness). explicit: about the predicted positions, as one XPBD projection does; it
     # diverges above m l / (3 h^2) (6.3 N for the capture tether at 1 ms). implicit: about

@@ -163,6 +163,7 @@ class Simulation:
                                       == "remove_and_add" else 0.0)
         self.cable[K.C_IMPLICIT_TURN] = (1.0 if scenario.simulation.tether_geometric_stiffness
                                          == "implicit" else 0.0)
+        self.cable[K.C_ADD_ROUNDS] = scenario.simulation.tension_add_rounds
 
         # contact with the target (none: zero shapes, and the kernel skips it)
         cp = scenario.contact

@@ -4,8 +4,10 @@ name: center
 configuration: center
 
 simulation:
-  # 2 substeps, not 1 (single and double keep 1). When the main leg snaps taut the tether
-  # solve's stability limit T* = m l / (3 h^2) matters: 58 N at 1 substep, 232 N at 2. At 1
-  # substep 4 of 9 launches 1e-9 apart took tension spikes of 330-945 N and ran the free drum
-  # up to 40-90 m/s; at 2 substeps none passed 10 N (README: deployment, ensembles).
-  substeps: 2
+  # 8 passes, not 2, in which the tension-only tether solve may take slack groups back in.
+  # When the paid-out main leg goes taut again (about 19 s), a wave makes many groups taut
+  # within one step; with 2 passes the solve left them stretched, alternate spans ended up
+  # over-stretched and slack, and in 4 of 9 launches 1e-9 apart that grew to 330-945 N and
+  # ran the free drum up to 40-90 m/s. With 4 or more passes none of the nine passed 4.3 N
+  # or 4.2 m/s, at no extra cost (README: deployment, ensembles).
+  tension_add_rounds: 8

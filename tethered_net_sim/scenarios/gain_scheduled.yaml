@@ -92,6 +92,7 @@ simulation:                     # integrator (simulator setting)
                                 # m l / (3 h^2), 6.3 N at 1 substep and 25 N at 2, and the PD laws hold 20 N (README: Model)
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
+  tension_add_rounds: 2         # [-] passes that may take slack groups back in (README: deployment ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
   output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
 
