@@ -164,8 +164,9 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     a group whose solution would push is taken out and the chain solved again. With
     cable[C_REACTIVATE] the first guess also holds the groups in `warm` (taut at the end of the
     last substep), and a slack group that the others' corrections would stretch is taken back
-    in (the active set can then grow as well as shrink, for cable[C_ADD_ROUNDS] passes). Tethers couple
-    to each other, to the net and through the shared winch angle by the outer Gauss-Seidel loop.
+    in (the active set can then grow as well as shrink, for cable[C_ADD_ROUNDS] passes).
+    Tethers couple to each other, to the net and through the shared winch angle by the outer
+    Gauss-Seidel loop.
     work_f: (11, cap) float scratch, work_i: (4, cap) int scratch, u: (cap, 3) span directions,
     work_b: (cap, 26) scratch of the implicit turn (_implicit_turn).
     """
