@@ -10,9 +10,9 @@ import sys
 import threading
 from pathlib import Path
 
+from .errors import SimulationError
 from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, load_scenario,
                        parse_override)
-from .errors import SimulationError
 from .target_model import TargetModelError
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")

@@ -4,10 +4,10 @@ Deployments and captures are sensitive to their launch: a relative change of 1e-
 corner masses' speed moves a deployment's peak mouth area by 0.01-0.03 as shipped and by up
 to 0.2 in a partial layout, sets off or spares a blow-up, and moves a capture's chaser drift,
 tension and torque peaks and containment verdict as much as the solver settings do (README:
-deployment ensembles, and convergence of the capture runs). One run is then one sample, and what runs
-can be compared on is the spread of their figures and how often each verdict passes. Member k
-launches at v (1 + d_k), with d = 0, +s, -s, +2s, -2s, ... for a spread s: deterministic, and
-member 0 is the scenario itself, bit for bit.
+deployment ensembles, and convergence of the capture runs). One run is then one sample, and
+what runs can be compared on is the spread of their figures and how often each verdict
+passes. Member k launches at v (1 + d_k), with d = 0, +s, -s, +2s, -2s, ... for a spread s:
+deterministic, and member 0 is the scenario itself, bit for bit.
 """
 from __future__ import annotations
 
@@ -16,9 +16,13 @@ import math
 import statistics
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .errors import SimulationError
 from .scenario import Scenario, ScenarioError
+
+if TYPE_CHECKING:
+    from .capture import Progress
 
 #: largest relative change a member's launch may get: beyond it the members are different
 #: launches, not samples of one
@@ -29,9 +33,6 @@ MAX_SPREAD = 1e-3
 DEPLOYMENT_FIGURES = ("peak_area_ratio", "time_of_peak_s", "distance_at_peak_m",
                       "distance_at_end_m", "effective_period_s",
                       "longest_period_above_threshold_s", "first_corner_near_plane_s")
-
-Progress = Callable[[float, float], None]
-
 
 def launch_offsets(members: int, spread: float) -> list[float]:
     """Relative launch-speed changes of the members: 0, +s, -s, +2s, -2s, ..."""
@@ -90,19 +91,20 @@ class EnsembleResult:
                 "stopped": stopped, "runs": self.members}
 
 
+def _launch(offset: float, scenario: Scenario) -> dict:
+    return {"launch_change": offset,
+            "corner_mass_speed_m_s": scenario.initial_conditions.corner_mass_speed_m_s}
+
+
 def _member(offset: float, scenario: Scenario, figures: dict, verdicts: dict, digest: str,
             wall_time_s: float) -> dict:
-    return {"launch_change": offset,
-            "corner_mass_speed_m_s": scenario.initial_conditions.corner_mass_speed_m_s,
-            "figures": figures, "verdicts": verdicts, "final_state_digest": digest,
-            "wall_time_s": wall_time_s}
+    return {**_launch(offset, scenario), "figures": figures, "verdicts": verdicts,
+            "final_state_digest": digest, "wall_time_s": wall_time_s}
 
 
 def _stopped(offset: float, scenario: Scenario, exc: SimulationError) -> dict:
     """A member whose run stopped: one sample of the launch all the same, so it is kept."""
-    return {"launch_change": offset,
-            "corner_mass_speed_m_s": scenario.initial_conditions.corner_mass_speed_m_s,
-            "stopped": str(exc)}
+    return {**_launch(offset, scenario), "stopped": str(exc)}
 
 
 def deployment_figures(indices: dict) -> dict:
