@@ -213,19 +213,22 @@ def test_capture_cli_bad_input(tmp_path, capsys):
         main(["capture", "free", "--snapshots", "a,b"])
 
 
-@pytest.mark.parametrize("payout", [
-    "chaser", pytest.param("tether", marks=pytest.mark.xfail(
-        strict=True, reason="the tether pay-out rule adds energy (README: known limitations)"))])
-def test_the_free_drum_does_not_run_away_after_the_impact(payout):
-    """In `free` the drum is free for all 30 s. Three launches 1e-9 apart: with the shipped,
-    energy-safe pay-out (a section starts at the chaser's velocity) each runs to the end and
-    pays out at under 5 m/s (Lanzani's limit; the net itself flies at 1.5-4 m/s, and a healthy
-    run peaks at 3.0-3.4 m/s). With the tether rule, which gives each paid-out section the
-    tether's speed and so adds its kinetic energy, launches ran away after the impact (to
-    17-43 m/s from about 26 s; README: capture section)."""
+@pytest.mark.parametrize("payout, add_rounds", [
+    ("chaser", 8), pytest.param("tether", 2, marks=pytest.mark.xfail(
+        strict=True, reason="the tether pay-out rule adds energy and 2 add passes leave snaps "
+                            "half-solved (README: known limitations)"))])
+def test_the_free_drum_does_not_run_away_after_the_impact(payout, add_rounds):
+    """In `free` the drum is free for all 30 s. Three launches 1e-9 apart: as shipped
+    (energy-safe pay-out: a section starts at the chaser's velocity; 8 add passes) each runs to
+    the end and pays out at under 5 m/s (Lanzani's limit; the net itself flies at 1.5-4 m/s,
+    and a healthy run peaks at 3.0-3.4 m/s). With the tether rule, which gives each paid-out
+    section the tether's speed and so adds its kinetic energy, and the 2 add passes of before,
+    launches ran away after the impact (to 17-43 m/s from about 26 s; README: capture
+    section)."""
     from tethered_net_sim.ensemble import run_capture_ensemble
 
-    scenario = load_scenario("free", {"winch.payout_velocity": payout})
+    scenario = load_scenario("free", {"winch.payout_velocity": payout,
+                                      "simulation.tension_add_rounds": add_rounds})
     for member in run_capture_ensemble(scenario, 3, 1e-9).members:
         assert "stopped" not in member, member["stopped"]
         assert member["figures"]["spool_rate_max_out_m_s"] < 5.0, member["launch_change"]

@@ -92,21 +92,25 @@ def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
         assert drum_j < launch_j, name
 
 
-@pytest.mark.parametrize("add_rounds", [
-    8, pytest.param(2, marks=pytest.mark.xfail(strict=True, reason="2 passes leave a snap "
-                                               "half-solved, and nearby launches blow up"))])
-def test_center_snaps_taut_without_a_tension_blow_up(add_rounds):
+@pytest.mark.parametrize("add_rounds, payout", [
+    (8, "chaser"), (8, "tether"),
+    pytest.param(2, "tether", marks=pytest.mark.xfail(
+        strict=True, reason="2 passes leave a snap half-solved, and nearby launches blow up"))])
+def test_center_snaps_taut_without_a_tension_blow_up(add_rounds, payout):
     """When center's paid-out main leg goes taut again (about 19 s, as the net outruns the
     drum) a wave makes many tether groups taut within one step. The tension-only solve must
-    take them all in (center.yaml: 8 passes that may add groups), or alternate spans are left
+    take them all in (the default: 8 passes that may add groups), or alternate spans are left
     over-stretched and slack and that grows. Five launches 1e-9 apart (one run is one sample):
     with 8 passes each stays under the stability limit T* = m l / (3 h^2) (58 N at 1 substep)
-    and the drum under 10 m/s (a healthy run pays out at most 4.3 m/s); with 2 launches reach
-    330-945 N and 40-90 m/s (README: deployment, ensembles)."""
+    and the drum under 10 m/s (a healthy run pays out at most 4.3 m/s), with the shipped
+    energy-safe pay-out and with the tether rule, whose snap is the harder one (it adds
+    energy); with 2 passes and the tether rule launches reach 330-945 N and 40-90 m/s (README:
+    deployment, ensembles)."""
     from tethered_net_sim.ensemble import run_deployment_ensemble
     from tethered_net_sim.tether_model import transverse_stability_limit_n
 
-    scenario = load_scenario("center", {"simulation.tension_add_rounds": add_rounds})
+    scenario = load_scenario("center", {"simulation.tension_add_rounds": add_rounds,
+                                        "winch.payout_velocity": payout})
     assert scenario.simulation.substeps == 1
     limit_n = transverse_stability_limit_n(scenario)
     for member in run_deployment_ensemble(scenario, 5, 1e-9).members:

@@ -163,14 +163,19 @@ def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, 
 
 
 def _odd_even_growth(tension_n, implicit_turn, steps=3000):
+    """The mode's amplitude at the end and its largest on the way, over the initial one. An
+    unstable mode grows 15-fold within 50 steps, then leaves the linear regime (spans go
+    slack) and its amplitude wanders, so the largest value is the one that says it grew."""
     from _chain_bench import ChainBench
 
     bench = ChainBench(tension_n, shape=lambda i: 1e-4 * (-1) ** i,
                        implicit_turn=implicit_turn)
     y0 = np.abs(bench.transverse_m()).max()
+    largest = 0.0
     for _ in range(steps):
         bench.step()
-    return np.abs(bench.transverse_m()).max() / y0
+        largest = max(largest, np.abs(bench.transverse_m()).max())
+    return np.abs(bench.transverse_m()).max() / y0, largest / y0
 
 
 def test_the_odd_even_transverse_mode_is_stable_at_any_tension():
@@ -183,10 +188,10 @@ def test_the_odd_even_transverse_mode_is_stable_at_any_tension():
     it decays up to 1000 N, 160 times the limit (the drive's torque limit allows 480 N per
     tether)."""
     limit_n = 1.88e-4 * 0.1 / (3 * 1e-3 ** 2)
-    assert _odd_even_growth(0.8 * limit_n, implicit_turn=False) < 1.0
-    assert _odd_even_growth(1.25 * limit_n, implicit_turn=False) > 10.0
+    assert _odd_even_growth(0.8 * limit_n, implicit_turn=False)[0] < 1.0
+    assert _odd_even_growth(1.25 * limit_n, implicit_turn=False)[1] > 10.0
     for tension_n in (0.8 * limit_n, 1.25 * limit_n, 20.0, 1000.0):
-        assert _odd_even_growth(tension_n, implicit_turn=True) < 1.0
+        assert _odd_even_growth(tension_n, implicit_turn=True)[0] < 1.0
 
 
 @pytest.mark.parametrize("implicit_turn", [True, False])
@@ -255,10 +260,10 @@ def test_a_paid_out_section_starts_as_the_payout_rule_says(payout):
         np.testing.assert_allclose(impulse[t], -sim.cable[K.C_MASS] * sim.v[r], atol=1e-15)
 
 
-@pytest.mark.parametrize("winch", ["free", "spool_out", "reel_in", "spool_out_chaser_rule"])
+@pytest.mark.parametrize("winch", ["free", "spool_out", "reel_in", "spool_out_tether_rule"])
 def test_linear_momentum_of_the_isolated_system_is_conserved(winch):
-    payout = "chaser" if winch.endswith("_chaser_rule") else "tether"
-    winch = winch.removesuffix("_chaser_rule")
+    payout = "tether" if winch.endswith("_tether_rule") else "chaser"
+    winch = winch.removesuffix("_tether_rule")
     sim = _sim("double", simulation__duration_s=10.0, winch__payout_velocity=payout)
     with sim:
         sim.run(6.0)

@@ -67,7 +67,7 @@ THESIS_DEFAULTS = {
         "max_torque_n_m": 50.0,
         "max_rate_rad_s": 200.0,
         "free_damping_n_m_s": 0.0,      # the thesis' free drum has no bearing drag
-        "payout_velocity": "tether",
+        "payout_velocity": "chaser",    # paying out never adds energy (README: the drum's energy)
     },
     "initial_conditions": {
         "corner_mass_speed_m_s": 2.5,
@@ -82,7 +82,7 @@ THESIS_DEFAULTS = {
         "substeps": 1,
         "iterations": 1,
         "tension_active_set": "remove_and_add",
-        "tension_add_rounds": 2,
+        "tension_add_rounds": 8,
         "tether_geometric_stiffness": "explicit",
         "output_interval_s": 0.05,
     },
@@ -546,9 +546,7 @@ def test_capture_scenario_loads(name):
     assert s.metrics == MetricsParams()
     assert s.initial_conditions == InitialConditions()  # Table 4.1 = Table 3.2
     assert s.net == NetParams()
-    # free's drum runs free for 30 s: it pays out energy-safe (the YAML says why)
-    assert s.winch == dataclasses.replace(
-        Scenario().winch, payout_velocity="chaser" if name == "free" else "tether")
+    assert s.winch == Scenario().winch
     # the tether's density follows the thesis' mass ratio 0.7, not Table 3.1 (the YAML says why)
     assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8)
     assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]

@@ -348,11 +348,12 @@ class WinchParams(_Validated):
     # viscous drag of the drum's bearing while it runs free [N m s/rad]: the thesis' free drum
     # has none (I dw/dt = T (r_w + r_t)); a sensitivity parameter, not a thesis value
     free_damping_n_m_s: float = _non_negative(0.0)
-    # velocity of a section as the drum pays it out. tether: the chaser's plus the tether's
-    # speed along itself, as off a turning drum (its kinetic energy is not drawn from the
-    # drum, whose inertia excludes the coil); chaser: the chaser's, so that the tether's
-    # tension accelerates it (never adds energy). README: known limitations
-    payout_velocity: PayoutVelocity = "tether"
+    # velocity of a section as the drum pays it out. chaser: the chaser's, so that the
+    # tether's tension accelerates it and paying out never adds energy, as the thesis' drum
+    # (I_w excludes the coil) requires; tether: the chaser's plus the tether's speed along
+    # itself, as off a turning drum whose coil had mass: its kinetic energy comes from
+    # nowhere (README: the drum's energy)
+    payout_velocity: PayoutVelocity = "chaser"
 
     @property
     def inertia_kg_m2(self) -> float:
@@ -394,9 +395,9 @@ class SimulationParams(_Validated):
     # (the solve before the repair: light tethers chatter; README: convergence)
     tension_active_set: TensionActiveSet = "remove_and_add"
     # passes of remove_and_add in which slack groups may be taken back in (later passes only
-    # take groups out, so the solve ends). 2 leaves a snap half-solved: a wave that makes many
-    # groups taut in one step needs more (README: deployment ensembles)
-    tension_add_rounds: int = _param(2, ge=0)
+    # take groups out, so the solve ends). 2 or 3 leave a snap half-solved: a wave that makes
+    # many groups taut in one step needed 4 or more (README: deployment ensembles)
+    tension_add_rounds: int = _param(8, ge=0)
     # how a tether correction takes the turn of the tension's direction (its geometric
     # stiffness). explicit: about the predicted positions, as one XPBD projection does; it
     # diverges above m l / (3 h^2) (6.3 N for the capture tether at 1 ms). implicit: about

@@ -55,12 +55,10 @@ winch:                          # winch drum on the chaser (Table 3.1)
   max_rate_rad_s: 200.0         # [rad/s] drum rate limit
   free_damping_n_m_s: 0.0       # [N m s/rad] bearing drag of the free drum (thesis: none; a
                                 # sensitivity parameter)
-  # chaser here, not tether as elsewhere: a section paid out starts at the chaser's velocity, so
-  # paying out can only lose energy. The tether rule (a section leaves with the tether's speed)
-  # adds energy (README: known limitations), and with the drum free for all 30 s it ran away
-  # after the impact in 4 of 5 launches 1e-9 apart (to 17-43 m/s; at 2 substeps 3 of 9
-  # exhausted the particle pool). The controlled captures' drum is free only until 15 s.
-  payout_velocity: chaser       # tether | chaser (README)
+  payout_velocity: chaser       # chaser: a paid-out section starts at the chaser's velocity (paying out never adds energy);
+                                # tether: it leaves with the tether's speed, as off a drum whose coil had mass (README).
+                                # With the tether rule this scenario's drum, free for all 30 s, ran away after the
+                                # impact in 4 of 5 launches 1e-9 apart (README: known limitations)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
@@ -95,7 +93,7 @@ simulation:                     # integrator (simulator setting)
                                 # solve is stable up to m l / (3 h^2), 6.3 N here, and the free drum keeps it under 1 N
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
-  tension_add_rounds: 2         # [-] passes that may take slack groups back in (README: deployment ensembles)
+  tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
   output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
 

@@ -56,8 +56,8 @@ winch:                          # winch drum on the chaser (Table 3.1)
   max_rate_rad_s: 200.0         # [rad/s] drum rate limit
   free_damping_n_m_s: 0.0       # [N m s/rad] bearing drag of the free drum (thesis: none; a
                                 # sensitivity parameter)
-  payout_velocity: tether       # tether: a paid-out section moves with the tether (as off a turning drum;
-                                # adds its kinetic energy); chaser: starts at the chaser's velocity (README)
+  payout_velocity: chaser       # chaser: a paid-out section starts at the chaser's velocity (paying out never adds energy);
+                                # tether: it leaves with the tether's speed, as off a drum whose coil had mass (README)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
@@ -92,7 +92,7 @@ simulation:                     # integrator (simulator setting)
                                 # m l / (3 h^2), 6.3 N at 1 substep and 25 N at 2, and the PD laws hold 20 N (README: Model)
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
-  tension_add_rounds: 2         # [-] passes that may take slack groups back in (README: deployment ensembles)
+  tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
   output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
 
