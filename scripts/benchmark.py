@@ -42,6 +42,20 @@ def time_scenario(name: str, repeats: int) -> list[float]:
     return walls
 
 
+def _report_forced_stops(what: str, run) -> None:
+    """Name the nodes that needed more than SIGINT, with the end of their logs: the stacks
+    they wrote on SIGUSR1 say where they hung (the logs go with the temporary folder)."""
+    from tethered_net_sim.graph import _log_tail
+
+    if not run.forced_stops:
+        return
+    print(f"  {what}: nodes that needed more than SIGINT to stop: {run.forced_stops}",
+          flush=True)
+    for label in run.forced_stops:
+        print(f"  --- end of {label}.log ---\n"
+              + _log_tail(run.out_dir / "logs" / f"{label}.log", lines=40), flush=True)
+
+
 def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[float],
                                                  list[float], list[Path]]:
     """(headless, graph, physics-node, graph-with-recorder walls, bags), runs interleaved."""
@@ -58,17 +72,13 @@ def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[
             result = run_capture(scenario)
             headless.append(time.perf_counter() - t0)
             run = run_graph(scenario, Path(tmp) / f"graph{i}")
-            if run.forced_stops:
-                print(f"  graph run {i}: nodes that needed more than SIGINT to stop: "
-                      f"{run.forced_stops}", flush=True)
+            _report_forced_stops(f"graph run {i}", run)
             graph.append(run.wall_time_s)
             physics.append(run.report["wall_time_s"])
             write_capture_outputs(result, Path(tmp) / f"headless{i}", plots=False)
             rec = run_graph(scenario, Path(tmp) / f"recorded{i}",
                             bag_path=bag_dir / f"{name}_{i}.mcap")
-            if rec.forced_stops:
-                print(f"  recorded run {i}: nodes that needed more than SIGINT to stop: "
-                      f"{rec.forced_stops}", flush=True)
+            _report_forced_stops(f"recorded run {i}", rec)
             print(f"  recorded run {i}: {rec.wall_time_s:.2f} s, physics node "
                   f"{rec.report['wall_time_s']:.2f} s", flush=True)
             recorded.append(rec.wall_time_s)

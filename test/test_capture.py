@@ -181,7 +181,7 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
     pytest.param(1, marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="at 1 substep the PD law's 20 N is above the tether solve's stability limit "
-               "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by ~10 % (README)")),
+               "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by 10-20 % (README)")),
 ])
 def test_tether_holds_its_length_while_wrapped_on_the_target(substeps):
     """During closure the tether is reeled in against the net wrapped on the target, at up to

@@ -79,8 +79,8 @@ def test_heavier_tethered_nets_travel_less_as_momentum_requires(thesis_runs):
 
 def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
     """The free drum turns only under the tension the launched net puts on its tether, so its
-    kinetic energy I w^2 / 2 stays below the corner masses' launch energy (9.4 J; the pay-out's
-    own energy, README limitations, is the tether's kinetic energy and smaller). A tether solve
+    kinetic energy I w^2 / 2 stays below the corner masses' launch energy (9.4 J; the default
+    pay-out adds none of its own, README limitations: energy at the drum). A tether solve
     that let slack spans pull through their damping once ran center's drum to 1,974 rad/s
     (240 J) with 1,000 N in the tether."""
     for name, result in thesis_runs.items():

@@ -337,3 +337,43 @@ def test_nodes_that_hang_on_sigint_are_ended_and_named():
     assert procs["ignores_both"].returncode == -signal.SIGKILL
     for p in procs.values():
         p.stdout.close()
+
+
+def test_a_node_that_hangs_on_sigint_writes_its_stacks_before_it_is_ended(tmp_path):
+    """`run_graph` stops with ``dump_stacks``: a node still running after SIGINT gets SIGUSR1,
+    on which the project's nodes (node_main) write every thread's stack to their log, and then
+    SIGTERM. So the log of a node that hung names the function it hung in."""
+    from tethered_net_sim.graph import _stop
+
+    log = tmp_path / "hangs.log"
+    code = ("import faulthandler, signal, time\n"
+            "faulthandler.register(signal.SIGUSR1, all_threads=True)\n"
+            "signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
+            "def hang_here():\n"
+            "    print('ready', flush=True)\n"
+            "    time.sleep(60)\n"
+            "hang_here()\n")
+    with open(log, "w") as out:
+        proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                                stderr=out, text=True)
+        assert proc.stdout.readline().strip() == "ready"
+        forced = _stop({"hangs": proc}, grace_s=0.5, dump_stacks=True)
+        proc.stdout.close()
+    assert forced == {"hangs": "SIGTERM"} and proc.returncode == -signal.SIGTERM
+    assert "in hang_here" in log.read_text()
+
+
+def test_every_node_writes_its_stacks_on_sigusr1_and_runs_on():
+    """node_main registers the stack dump for every node: SIGUSR1 neither ends nor disturbs it."""
+    code = ("import os, signal, sys\n"
+            "from tethered_net_sim.node_main import run_node\n"
+            "from rclpy.node import Node\n"
+            "def body(node):\n"
+            "    os.kill(os.getpid(), signal.SIGUSR1)\n"
+            "    print('still running', flush=True)\n"
+            "sys.exit(run_node(lambda: Node('dump_check'), body))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "still running" in done.stdout
+    assert "in body" in done.stderr

@@ -291,8 +291,8 @@ def cmd_graph(args: argparse.Namespace) -> int:
                   "forced_stops": run.forced_stops}
         for label, sig in run.forced_stops.items():
             print(f"tnet: warning: {scenario.name}: node {label} did not stop on SIGINT "
-                  f"within {STOP_GRACE_S:g} s and was ended with {sig} (its log: "
-                  f"{run_dir}/logs/{label}.log)", file=sys.stderr)
+                  f"within {STOP_GRACE_S:g} s and was ended with {sig} (its log, with the "
+                  f"stacks it wrote on SIGUSR1: {run_dir}/logs/{label}.log)", file=sys.stderr)
         if args.check_headless:
             from .capture import run_capture
             from .capture_io import write_capture_outputs

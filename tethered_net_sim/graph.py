@@ -42,6 +42,8 @@ RECORDER_MODULE = "tethered_net_sim.recorder_node"
 FASTDDS_PROFILES = Path(__file__).parent / "config" / "fastdds_profiles.xml"
 DOMAIN_IDS = range(1, 101)     # 0 is everyone's default; ids above ~101 clash with ports
 STOP_GRACE_S = 10.0
+# [s] time a hung node gets to write its stacks (SIGUSR1) before SIGTERM
+STACK_DUMP_WAIT_S = 0.5
 
 
 class GraphError(RuntimeError):
@@ -105,15 +107,26 @@ class GraphRun:
     forced_stops: dict[str, str] = field(default_factory=dict)
 
 
-def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S) -> dict[str, str]:
+def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S,
+          dump_stacks: bool = False) -> dict[str, str]:
     """SIGINT to every node still running, then SIGTERM and SIGKILL to those that hang;
-    returns {label: signal name} for the nodes that needed more than SIGINT."""
+    returns {label: signal name} for the nodes that needed more than SIGINT.
+
+    With ``dump_stacks`` a node still running after SIGINT is first sent SIGUSR1, on which the
+    project's nodes write their threads' stacks to their log (node_main), so that a hang says
+    where it hung. Only for processes that register that handler: SIGUSR1 ends any other."""
     forced: dict[str, str] = {}
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
         alive = {label: p for label, p in procs.items() if p.poll() is None}
         if not alive:
             break
+        if sig == signal.SIGTERM and dump_stacks:
+            for p in alive.values():
+                p.send_signal(signal.SIGUSR1)
+            time.sleep(STACK_DUMP_WAIT_S)
         for label, p in alive.items():
+            if p.poll() is not None:
+                continue
             p.send_signal(sig)
             if sig != signal.SIGINT:
                 forced[label] = sig.name
@@ -199,7 +212,7 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
             raise GraphError(f"physics node exited with {physics_proc.returncode}:\n"
                              + _log_tail(logs / "physics.log"))
     finally:
-        forced = _stop(procs)
+        forced = _stop(procs, dump_stacks=True)
         for f in files:
             f.close()
         lease.release()

@@ -2,11 +2,14 @@
 
 A node that cannot start (bad scenario, bad parameter, unreadable recording) says why in one
 line on stderr and exits with 2, without a traceback; Ctrl-C or SIGTERM ends it with 0 after
-its ``destroy_node``.
+its ``destroy_node``. SIGUSR1 writes every thread's Python stack to stderr and lets the node
+run on: ``tnet graph`` sends it to a node that hangs on SIGINT, so that its log says where.
 """
 
 from __future__ import annotations
 
+import faulthandler
+import signal
 import sys
 from typing import Callable
 
@@ -30,6 +33,8 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
              **init_kwargs) -> int:
     """``factory()`` makes the node, ``body(node)`` runs it; ``errors`` end it with exit 2."""
     rclpy.init(args=args, **init_kwargs)
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     node = None
     try:
         node = factory()
