@@ -151,6 +151,43 @@ def _cable_row(x, x0, w, ch_pt, t, i0, i1, u, has_anchor, radius, w_theta, s_res
     return 1.0 + gamma, (1.0 + gamma) * diag + alpha_t, -c - alpha_t * lam - gamma * rel, diag
 
 
+@njit(cache=True, inline="always")
+def _thomas_run(g_scale, g_off, g_diag, g_rhs, g_cp, g_fdl, g_dl, g_fstart, a, bnd):
+    """Solve the tridiagonal rows a..bnd of one run into g_dl. The forward sweep's values of
+    a row stay valid while it and the rows before it are unchanged and the sweep begins at
+    the same row (g_fstart[r] == a); the sweep is taken up again after the last such row."""
+    r0 = a
+    while r0 < bnd and g_fstart[r0] == a:
+        r0 += 1
+    # r0: the first row to sweep again (the last row's g_cp depends on whether it ends the
+    # run, so the last row is always swept)
+    for r in range(r0, bnd + 1):
+        lower = g_scale[r] * g_off[r - 1] if r > a else 0.0
+        upper = g_scale[r] * g_off[r] if r < bnd else 0.0
+        denom = g_diag[r]
+        rhs = g_rhs[r]
+        if r > a:
+            denom -= lower * g_cp[r - 1]
+            rhs -= lower * g_fdl[r - 1]
+        g_cp[r] = upper / denom
+        g_fdl[r] = rhs / denom
+        g_fstart[r] = a
+    # the last row ends the run: its g_cp (upper = 0) must not be taken for a longer run's
+    g_fstart[bnd] = -1
+    g_dl[bnd] = g_fdl[bnd]
+    for r in range(bnd - 1, a - 1, -1):
+        g_dl[r] = g_fdl[r] - g_cp[r] * g_dl[r + 1]
+
+
+@njit(cache=True, inline="always")
+def _add_seen(g_seen_lo, g_seen_hi, n_seen, a, bnd, m):
+    """Record the groups whose tests a solve of run a..bnd changes: the run and its two
+    neighbours."""
+    g_seen_lo[n_seen] = a - 1 if a > 0 else 0
+    g_seen_hi[n_seen] = bnd + 1 if bnd < m - 1 else m - 1
+    return n_seen + 1
+
+
 @njit(cache=True)
 def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w_theta, cable,
                   lam_arr, warm, work_f, work_i, work_b, u, impulse, h):
@@ -167,7 +204,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     in (the active set can then grow as well as shrink, for cable[C_ADD_ROUNDS] passes).
     Tethers couple to each other, to the net and through the shared winch angle by the outer
     Gauss-Seidel loop.
-    work_f: (11, cap) float scratch, work_i: (4, cap) int scratch, u: (cap, 3) span directions,
+    work_f: (12, cap) float scratch, work_i: (6, cap) int scratch, u: (cap, 3) span directions,
     work_b: (cap, 26) scratch of the implicit turn (_implicit_turn).
     """
     ea = cable[C_EA]
@@ -186,13 +223,16 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
     g_full = work_f[8]
     g_rest = work_f[9]
     g_jwj = work_f[10]
+    g_fdl = work_f[11]
     reactivate = cable[C_REACTIVATE] > 0.0
     implicit_turn = cable[C_IMPLICIT_TURN] > 0.0
     add_rounds = int(cable[C_ADD_ROUNDS])
     g_start = work_i[0]
     g_end = work_i[1]
     g_dirty = work_i[2]
-    g_seen = work_i[3]
+    g_fstart = work_i[3]
+    g_seen_lo = work_i[4]
+    g_seen_hi = work_i[5]
     for t in range(ch_pt.shape[0]):
         n = ch_n[t]
         if n < 2:
@@ -263,94 +303,110 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
         # Thomas algorithm over each run of active groups. A group whose solution would push
         # is taken out and the system solved again (clamping it afterwards would leave its
         # neighbours solved against a push that never happens, and inject energy). A re-solve
-        # only touches the runs next to a group that changed: the others' rows are unchanged,
-        # and so are their solutions and the tests of their members and neighbours.
+        # only touches the runs next to a group that changed (the "dirty" list, ascending):
+        # the others' rows are unchanged, and so are their solutions and the tests of their
+        # members and neighbours. A run's forward sweep is kept (g_cp, g_fdl) and taken up
+        # again from the first row that changed since the sweep that began at the same row:
+        # the rows before it are the same numbers, so the result is the same to the bit.
+        # (Re-scanning every group on every pass, as this once did, was a third of a capture
+        # step: a taut 90 m tether sheds a few groups a pass for 5-10 passes.)
+        n_dirty = 0
         for g in range(m):
-            g_dirty[g] = 1
-            g_seen[g] = -1
+            g_fstart[g] = -1
         for attempt in range(m + add_rounds + 1):
-            g = 0
-            while g < m:
-                if g_scale[g] == 0.0:
-                    g_dl[g] = 0.0
-                    g += 1
-                    continue
-                a = g
-                while g + 1 < m and g_scale[g + 1] != 0.0:
-                    g += 1
-                bnd = g
-                g = bnd + 1
-                lo = a - 1 if a > 0 else 0
-                hi = bnd + 1 if bnd < m - 1 else m - 1
-                need = False
-                for r in range(lo, hi + 1):
-                    if g_dirty[r] != 0:
-                        need = True
-                        break
-                if not need:
-                    continue
-                for r in range(lo, hi + 1):
-                    g_seen[r] = attempt
-                # forward sweep
-                for r in range(a, bnd + 1):
-                    lower = g_scale[r] * g_off[r - 1] if r > a else 0.0
-                    upper = g_scale[r] * g_off[r] if r < bnd else 0.0
-                    denom = g_diag[r]
-                    rhs = g_rhs[r]
-                    if r > a:
-                        denom -= lower * g_cp[r - 1]
-                        rhs -= lower * g_dl[r - 1]
-                    g_cp[r] = upper / denom
-                    g_dl[r] = rhs / denom
-                for r in range(bnd - 1, a - 1, -1):
-                    g_dl[r] -= g_cp[r] * g_dl[r + 1]
-            changed = False
-            for g2 in range(m):
-                g_dirty[g2] = 0
-            for g2 in range(m):
-                if g_seen[g2] != attempt:
-                    continue
-                if g_scale[g2] != 0.0:
-                    slack = False
-                    if g_jwj[g2] != 0.0:
-                        # slack at the start and pulled back to slack by its own correction: only
-                        # its damping would pull, and a slack tether pulls with nothing
-                        after = g_c[g2] + g_jwj[g2] * g_dl[g2]
+            n_seen = 0
+            if attempt == 0:
+                # every group is new: solve every run
+                g = 0
+                while g < m:
+                    if g_scale[g] == 0.0:
+                        g_dl[g] = 0.0
+                        g += 1
+                        continue
+                    a = g
+                    while g + 1 < m and g_scale[g + 1] != 0.0:
+                        g += 1
+                    bnd = g
+                    g = bnd + 1
+                    _thomas_run(g_scale, g_off, g_diag, g_rhs, g_cp, g_fdl, g_dl, g_fstart,
+                                a, bnd)
+                    n_seen = _add_seen(g_seen_lo, g_seen_hi, n_seen, a, bnd, m)
+            else:
+                for k in range(n_dirty):
+                    r = g_dirty[k]
+                    if g_scale[r] == 0.0:
+                        g_dl[r] = 0.0
+                last_end = -1
+                for k in range(n_dirty):
+                    r = g_dirty[k]
+                    for q in range(r - 1, r + 2):
+                        if q < 0 or q >= m or q <= last_end or g_scale[q] == 0.0:
+                            continue
+                        a = q
+                        while a > 0 and g_scale[a - 1] != 0.0:
+                            a -= 1
+                        bnd = q
+                        while bnd < m - 1 and g_scale[bnd + 1] != 0.0:
+                            bnd += 1
+                        _thomas_run(g_scale, g_off, g_diag, g_rhs, g_cp, g_fdl, g_dl,
+                                    g_fstart, a, bnd)
+                        n_seen = _add_seen(g_seen_lo, g_seen_hi, n_seen, a, bnd, m)
+                        last_end = bnd
+            n_dirty = 0
+            prev_hi = -1
+            for s in range(n_seen):
+                lo_s = g_seen_lo[s]
+                if lo_s <= prev_hi:
+                    lo_s = prev_hi + 1
+                hi_s = g_seen_hi[s]
+                prev_hi = hi_s
+                for g2 in range(lo_s, hi_s + 1):
+                    if g_scale[g2] != 0.0:
+                        slack = False
+                        if g_jwj[g2] != 0.0:
+                            # slack at the start and pulled back to slack by its own correction:
+                            # only its damping would pull, and a slack tether pulls with nothing
+                            after = g_c[g2] + g_jwj[g2] * g_dl[g2]
+                            if g2 > 0:
+                                after += g_off[g2 - 1] * g_dl[g2 - 1]
+                            if g2 < m - 1:
+                                after += g_off[g2] * g_dl[g2 + 1]
+                            slack = after < 0.0
+                        if slack or lam_arr[t, g_start[g2]] + g_dl[g2] > 0.0:
+                            g_scale[g2] = 0.0
+                            g_dirty[n_dirty] = g2
+                            n_dirty += 1
+                    elif reactivate and attempt < add_rounds and lam_arr[t, g_start[g2]] == 0.0:
+                        # a slack group that its neighbours' corrections would stretch past its
+                        # rest length takes tension; without this the active set only shrinks,
+                        # and a light chain chatters (README: convergence). Stretches below
+                        # 1e-12 m, far under the positions' rounding at 100 m, are not taken:
+                        # they only creep along a slack run.
+                        stretch = g_c[g2]
                         if g2 > 0:
-                            after += g_off[g2 - 1] * g_dl[g2 - 1]
+                            stretch += g_off[g2 - 1] * g_dl[g2 - 1]
                         if g2 < m - 1:
-                            after += g_off[g2] * g_dl[g2 + 1]
-                        slack = after < 0.0
-                    if slack or lam_arr[t, g_start[g2]] + g_dl[g2] > 0.0:
-                        g_scale[g2] = 0.0
-                        g_dirty[g2] = 1
-                        changed = True
-                elif reactivate and attempt < add_rounds and lam_arr[t, g_start[g2]] == 0.0:
-                    # a slack group that its neighbours' corrections would stretch past its
-                    # rest length takes tension; without this the active set only shrinks,
-                    # and a light chain chatters (README: convergence). Stretches below
-                    # 1e-12 m, far under the positions' rounding at 100 m, are not taken:
-                    # they only creep along a slack run.
-                    stretch = g_c[g2]
-                    if g2 > 0:
-                        stretch += g_off[g2 - 1] * g_dl[g2 - 1]
-                    if g2 < m - 1:
-                        stretch += g_off[g2] * g_dl[g2 + 1]
-                    if stretch > 1e-12:
-                        i0 = g_start[g2]
-                        i1 = g_end[g2]
-                        full, diag, rhs, jwj = _cable_row(x, x0, w, ch_pt, t, i0, i1, u,
-                                                          i1 == n - 1, radius, w_theta,
-                                                          g_rest[g2], g_c[g2], 0.0, ea, damp0,
-                                                          section, h)
-                        g_jwj[g2] = 0.0
-                        g_full[g2] = full
-                        g_scale[g2] = full
-                        g_diag[g2] = diag
-                        g_rhs[g2] = rhs
-                        g_dirty[g2] = 1
-                        changed = True
-            if not changed:
+                            stretch += g_off[g2] * g_dl[g2 + 1]
+                        if stretch > 1e-12:
+                            i0 = g_start[g2]
+                            i1 = g_end[g2]
+                            full, diag, rhs, jwj = _cable_row(x, x0, w, ch_pt, t, i0, i1, u,
+                                                              i1 == n - 1, radius, w_theta,
+                                                              g_rest[g2], g_c[g2], 0.0, ea,
+                                                              damp0, section, h)
+                            g_jwj[g2] = 0.0
+                            g_full[g2] = full
+                            g_scale[g2] = full
+                            g_diag[g2] = diag
+                            g_rhs[g2] = rhs
+                            # its row is new, and so is the row before it, which is no longer
+                            # the end of its run
+                            g_fstart[g2] = -1
+                            if g2 > 0:
+                                g_fstart[g2 - 1] = -1
+                            g_dirty[n_dirty] = g2
+                            n_dirty += 1
+            if n_dirty == 0:
                 break
 
         # clamp to tension-only and apply
@@ -1074,8 +1130,8 @@ def xpbd_step(x, v, w, x0,
     # net's solve)
     longest = _longest_chain(ch_n)
     u = np.empty((longest, 3))
-    work_f = np.empty((11, longest))
-    work_i = np.empty((4, longest), dtype=np.int64)
+    work_f = np.empty((12, longest))
+    work_i = np.empty((6, longest), dtype=np.int64)
     work_b = np.empty((longest if cable[C_IMPLICIT_TURN] > 0.0 else 1, 26))
     # the groups that were taut at the end of the last (sub)step, as the first guess of the
     # active set (re-activating solve only; the chain's indices are stable from its net end)
