@@ -308,8 +308,8 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
         # members and neighbours. A run's forward sweep is kept (g_cp, g_fdl) and taken up
         # again from the first row that changed since the sweep that began at the same row:
         # the rows before it are the same numbers, so the result is the same to the bit.
-        # (Re-scanning every group on every pass, as this once did, was a third of a capture
-        # step: a taut 90 m tether sheds a few groups a pass for 5-10 passes.)
+        # (Scanning every group on every pass, as this once did, cost a sixth of the tether
+        # solve in a capture: a taut 90 m tether sheds a group or two a pass for 5-10 passes.)
         n_dirty = 0
         for g in range(m):
             g_fstart[g] = -1
