@@ -162,6 +162,26 @@ def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, 
     assert max(odd[100:]) < 0.2
 
 
+def test_a_rope_sliding_fast_over_a_ring_loses_nothing_to_it():
+    """The same rope pulled by 30 N against 1 N over 6 m legs, so that it slides over the ring
+    at up to 8 m/s: faster than any deployment draws tether through its rings. Each section
+    that reaches the ring is passed through it; if that passage lost momentum, the rope would
+    fall behind a = (F_B - F_A) / (M_A + M_B + m_tether). A ring with a capstan friction
+    coefficient of only 0.013 would take 1 % of the pull at this tension; the test allows 1 %.
+    (Sections of 1 g, so that the ~15 N tension stays under the solve's T* of 33 N.)"""
+    from _ring_bench import FIRST_PARTICLE, WEIGHT_A, WEIGHT_B, RingBench
+
+    bench = RingBench(force_b_n=30.0, leg_m=6.0, particle_kg=1e-3, capacity=400)
+    n_particles = int((bench.w[FIRST_PARTICLE:] > 0).sum())
+    accel = (30.0 - 1.0) / (2.0 + n_particles * 1e-3)
+    for _ in range(600):
+        bench.step()
+    t = 600 * bench.dt
+    assert accel * t > 8.0                      # it really slid fast
+    assert bench.v[WEIGHT_B, 0] == pytest.approx(accel * t, rel=1e-2)
+    assert bench.v[WEIGHT_A, 1] == pytest.approx(accel * t, rel=1e-2)
+
+
 def _odd_even_growth(tension_n, implicit_turn, steps=3000):
     """The mode's amplitude at the end and its largest on the way, over the initial one. An
     unstable mode grows 15-fold within 50 steps, then leaves the linear regime (spans go
