@@ -162,6 +162,58 @@ def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, 
     assert max(odd[100:]) < 0.2
 
 
+def test_a_resumed_forward_sweep_gives_the_fresh_solve_to_the_bit():
+    """The tension-only solve keeps each run's forward sweep and takes it up again after the
+    rows that did not change (kernels._thomas_run). That is only allowed because it gives the
+    same numbers: after a group is taken out of a run, and after it is put back with a new
+    row, every re-solve must equal a solve from scratch bit for bit, and solve its rows."""
+    rng = np.random.default_rng(7)
+    m = 60
+    diag = 2.0 + rng.random(m)
+    off = -(0.5 + 0.4 * rng.random(m))
+    scale = 1.0 + 0.1 * rng.random(m)
+    rhs = rng.standard_normal(m)
+    cp, fdl, dl = np.zeros(m), np.zeros(m), np.zeros(m)
+    fstart = np.full(m, -1, dtype=np.int64)
+
+    def solve(a, bnd):
+        K._thomas_run(scale, off, diag, rhs, cp, fdl, dl, fstart, a, bnd)
+        fresh = [np.zeros(m), np.zeros(m), np.zeros(m)]
+        K._thomas_run(scale, off, diag, rhs, *fresh, np.full(m, -1, dtype=np.int64), a, bnd)
+        assert np.array_equal(dl[a:bnd + 1], fresh[2][a:bnd + 1])
+        x = dl[a:bnd + 1]
+        lhs = diag[a:bnd + 1] * x
+        lhs[1:] += scale[a + 1:bnd + 1] * off[a:bnd] * x[:-1]
+        lhs[:-1] += scale[a:bnd] * off[a:bnd] * x[1:]
+        assert np.abs(lhs - rhs[a:bnd + 1]).max() < 1e-12
+
+    solve(0, m - 1)
+    assert (fstart[:m - 1] == 0).all()          # the sweep was kept for every row but the last
+    for c in (37, 52, 5):                       # take groups out: each run is solved again
+        scale[c] = 0.0
+        runs = np.split(np.arange(m), np.flatnonzero(scale == 0.0))
+        for run in runs:
+            run = run[scale[run] != 0.0]
+            if run.size:
+                solve(run[0], run[-1])
+    def put_back(c):                            # with a new row, as the kernel does
+        scale[c] = 1.05
+        diag[c] = 2.5
+        rhs[c] = 0.3
+        fstart[c] = -1
+        if c > 0:
+            fstart[c - 1] = -1
+
+    for c in (37, 52, 5):
+        put_back(c)
+    solve(0, m - 1)
+    # the first row out and back: the run starts at it again, where its old sweep began
+    scale[0] = 0.0
+    solve(1, m - 1)
+    put_back(0)
+    solve(0, m - 1)
+
+
 def test_a_rope_sliding_fast_over_a_ring_loses_nothing_to_it():
     """The same rope pulled by 30 N against 1 N over 6 m legs, so that it slides over the ring
     at up to 8 m/s: faster than any deployment draws tether through its rings. Each section

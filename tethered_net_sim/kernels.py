@@ -172,7 +172,7 @@ def _thomas_run(g_scale, g_off, g_diag, g_rhs, g_cp, g_fdl, g_dl, g_fstart, a, b
         g_cp[r] = upper / denom
         g_fdl[r] = rhs / denom
         g_fstart[r] = a
-    # the last row ends the run: its g_cp (upper = 0) must not be taken for a longer run's
+    # the last row ends the run: its g_cp (upper = 0) is wrong for a run that goes on past it
     g_fstart[bnd] = -1
     g_dl[bnd] = g_fdl[bnd]
     for r in range(bnd - 1, a - 1, -1):
