@@ -196,6 +196,7 @@ def test_a_resumed_forward_sweep_gives_the_fresh_solve_to_the_bit():
             run = run[scale[run] != 0.0]
             if run.size:
                 solve(run[0], run[-1])
+
     def put_back(c):                            # with a new row, as the kernel does
         scale[c] = 1.05
         diag[c] = 2.5
