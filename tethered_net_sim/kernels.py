@@ -310,48 +310,33 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
         # the rows before it are the same numbers, so the result is the same to the bit.
         # (Scanning every group on every pass, as this once did, cost a sixth of the tether
         # solve in a capture: a taut 90 m tether sheds a group or two a pass for 5-10 passes.)
-        n_dirty = 0
+        # every group is new: the first pass solves every run
         for g in range(m):
             g_fstart[g] = -1
+            g_dirty[g] = g
+        n_dirty = m
         for attempt in range(m + add_rounds + 1):
             n_seen = 0
-            if attempt == 0:
-                # every group is new: solve every run
-                g = 0
-                while g < m:
-                    if g_scale[g] == 0.0:
-                        g_dl[g] = 0.0
-                        g += 1
+            for k in range(n_dirty):
+                r = g_dirty[k]
+                if g_scale[r] == 0.0:
+                    g_dl[r] = 0.0
+            last_end = -1
+            for k in range(n_dirty):
+                r = g_dirty[k]
+                for q in range(r - 1, r + 2):
+                    if q < 0 or q >= m or q <= last_end or g_scale[q] == 0.0:
                         continue
-                    a = g
-                    while g + 1 < m and g_scale[g + 1] != 0.0:
-                        g += 1
-                    bnd = g
-                    g = bnd + 1
+                    a = q
+                    while a > 0 and g_scale[a - 1] != 0.0:
+                        a -= 1
+                    bnd = q
+                    while bnd < m - 1 and g_scale[bnd + 1] != 0.0:
+                        bnd += 1
                     _thomas_run(g_scale, g_off, g_diag, g_rhs, g_cp, g_fdl, g_dl, g_fstart,
                                 a, bnd)
                     n_seen = _add_seen(g_seen_lo, g_seen_hi, n_seen, a, bnd, m)
-            else:
-                for k in range(n_dirty):
-                    r = g_dirty[k]
-                    if g_scale[r] == 0.0:
-                        g_dl[r] = 0.0
-                last_end = -1
-                for k in range(n_dirty):
-                    r = g_dirty[k]
-                    for q in range(r - 1, r + 2):
-                        if q < 0 or q >= m or q <= last_end or g_scale[q] == 0.0:
-                            continue
-                        a = q
-                        while a > 0 and g_scale[a - 1] != 0.0:
-                            a -= 1
-                        bnd = q
-                        while bnd < m - 1 and g_scale[bnd + 1] != 0.0:
-                            bnd += 1
-                        _thomas_run(g_scale, g_off, g_diag, g_rhs, g_cp, g_fdl, g_dl,
-                                    g_fstart, a, bnd)
-                        n_seen = _add_seen(g_seen_lo, g_seen_hi, n_seen, a, bnd, m)
-                        last_end = bnd
+                    last_end = bnd
             n_dirty = 0
             prev_hi = -1
             for s in range(n_seen):
