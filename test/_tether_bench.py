@@ -66,6 +66,7 @@ class TetherBench:
         self.pool[: len(free)] = free
         self.pool_n = np.array([len(free), used_slots], dtype=np.int64)
         self.dt = dt
+        self.n_sub = 1          # substeps of the next step
 
     def step(self) -> None:
         cap = self.x.shape[0]
@@ -82,5 +83,5 @@ class TetherBench:
             self.f_ext, self.radius, np.zeros((0, 16)), np.zeros(K.TARGET_FIELDS),
             np.zeros(K.CONTACT_FIELDS), np.zeros(cap), np.zeros((cap, K.CONTACT_STATE_FIELDS)),
             np.zeros((1, cap)), np.zeros((1, cap, K.CONTACT_STATE_FIELDS)),
-            np.zeros(K.CONTACT_OUT_FIELDS), self.dt, 1, 1)
+            np.zeros(K.CONTACT_OUT_FIELDS), self.dt, self.n_sub, 1)
         assert status == K.OK

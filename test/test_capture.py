@@ -176,20 +176,32 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
         np.testing.assert_allclose(after + 1.0, 1.05 * (before + 1.0), rtol=1e-12)
 
 
-@pytest.mark.parametrize("substeps", [
-    2,
-    pytest.param(1, marks=pytest.mark.xfail(
+@pytest.mark.parametrize("substeps, rule", [
+    (2, "tension"),
+    (2, "fixed"),
+    pytest.param(1, "tension", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="at 1 substep the PD law's 20 N is above the tether solve's stability limit "
                "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by 10-20 % (README)")),
 ])
-def test_tether_holds_its_length_while_wrapped_on_the_target(substeps):
+def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule):
     """During closure the tether is reeled in against the net wrapped on the target, at up to
     tens of newtons: its elastic stretch is under 1e-4. Allow 1 % for the numerics. The
-    controlled captures run at 2 substeps (limit 25 N) for this."""
-    scenario = load_scenario("gain_scheduled", {"simulation.substeps": substeps})
+    controlled captures take 2 substeps (limit 25 N) for this while the tension needs them
+    (the shipped tension rule), or on every step (fixed)."""
+    scenario = load_scenario("gain_scheduled", {"simulation.substeps": substeps,
+                                                "simulation.substep_rule": rule})
     r = run_capture(scenario, duration_s=70.0)
     assert r.figures()["tether_excess_stretch_max"] < 0.01
+    counts = r.substep_counts
+    assert sum(counts) == 70_000
+    if rule == "tension" and substeps == 2:
+        # both counts in use: 1 before the tension rises (62,000 steps as shipped), 2 while
+        # it is high (8,000)
+        assert counts[1] > 1_000 and counts[2] > 1_000
+        assert 1.0 < r.figures()["substeps_mean"] < 2.0
+    elif substeps == 2:
+        assert counts[2] == 70_000
 
 
 def test_capture_cli_writes_outputs_and_json(tmp_path, capsys):

@@ -235,10 +235,13 @@ def test_a_rope_sliding_fast_over_a_ring_loses_nothing_to_it():
     assert bench.v[WEIGHT_A, 1] == pytest.approx(accel * t, rel=1e-2)
 
 
-def _odd_even_growth(tension_n, implicit_turn, steps=3000):
+def _odd_even_growth(tension_n, implicit_turn, steps=3000, rule=None, counts=None,
+                     final=None):
     """The mode's amplitude at the end and its largest on the way, over the initial one. An
     unstable mode grows 15-fold within 50 steps, then leaves the linear regime (spans go
-    slack) and its amplitude wanders, so the largest value is the one that says it grew."""
+    slack) and its amplitude wanders, so the largest value is the one that says it grew.
+    rule: a SubstepRule that picks each step's substeps, as Simulation.step does (counts:
+    a list that gets each step's count; final: a dict that gets the end state)."""
     from _chain_bench import ChainBench
 
     bench = ChainBench(tension_n, shape=lambda i: 1e-4 * (-1) ** i,
@@ -246,8 +249,14 @@ def _odd_even_growth(tension_n, implicit_turn, steps=3000):
     y0 = np.abs(bench.transverse_m()).max()
     largest = 0.0
     for _ in range(steps):
+        if rule is not None:
+            bench.n_sub = rule.substeps_for(K.peak_tension(bench.ent_tension, bench.ch_n))
+        if counts is not None:
+            counts.append(bench.n_sub)
         bench.step()
         largest = max(largest, np.abs(bench.transverse_m()).max())
+    if final is not None:
+        final.update(x=bench.x.copy(), v=bench.v.copy())
     return np.abs(bench.transverse_m()).max() / y0, largest / y0
 
 
@@ -265,6 +274,51 @@ def test_the_odd_even_transverse_mode_is_stable_at_any_tension():
     assert _odd_even_growth(1.25 * limit_n, implicit_turn=False)[1] > 10.0
     for tension_n in (0.8 * limit_n, 1.25 * limit_n, 20.0, 1000.0):
         assert _odd_even_growth(tension_n, implicit_turn=True)[0] < 1.0
+
+
+def test_the_tension_rule_takes_the_substeps_the_stability_limit_needs():
+    """`simulation.substep_rule: tension` on the same chain (explicit turn, at most 2
+    substeps, fraction 0.5): at 1.25 times the 1-substep limit, where a fixed single substep
+    lets the mode grow (previous test), every step after the first takes 2 substeps
+    (T*(2) = 4 T*(1)) and the mode decays; at 0.3 times the limit every step takes 1 and the
+    run is the fixed 1-substep run to the bit; at 3.5 times it (22 N, past the fraction of
+    T*(2) but under T*(2)) the rule stays at its cap of 2 and the mode still decays."""
+    from tethered_net_sim.substep_rule import SubstepRule
+
+    limit_n = 1.88e-4 * 0.1 / (3 * 1e-3 ** 2)
+    rule = SubstepRule(2, adaptive=True, limit_one_substep_n=limit_n, tension_fraction=0.5)
+    counts = []
+    assert _odd_even_growth(1.25 * limit_n, False, rule=rule, counts=counts)[0] < 1.0
+    assert counts[0] == 1 and set(counts[1:]) == {2}
+    counts, ruled, fixed = [], {}, {}
+    _odd_even_growth(0.3 * limit_n, False, rule=rule, counts=counts, final=ruled)
+    _odd_even_growth(0.3 * limit_n, False, final=fixed)
+    assert set(counts) == {1}
+    assert np.array_equal(ruled["x"], fixed["x"]) and np.array_equal(ruled["v"], fixed["v"])
+    counts = []
+    assert _odd_even_growth(3.5 * limit_n, False, rule=rule, counts=counts)[0] < 1.0
+    assert set(counts[1:]) == {2}
+
+
+def test_the_substep_rule_picks_the_fewest_substeps_within_the_fraction():
+    """n substeps for a peak tension T when T <= f T*(1) n^2 and not for n - 1; the cap
+    otherwise (a NaN tension too); `fixed` always takes the cap; bad settings are refused."""
+    from tethered_net_sim.substep_rule import SubstepRule
+
+    rule = SubstepRule(4, adaptive=True, limit_one_substep_n=6.0, tension_fraction=0.5)
+    cases = [(0.0, 1), (3.0, 1), (3.0001, 2), (12.0, 2), (12.5, 3), (27.0, 3), (27.1, 4),
+             (1e6, 4), (float("nan"), 4)]
+    for tension_n, n in cases:
+        assert rule.substeps_for(tension_n) == n, tension_n
+    fixed = SubstepRule(4, adaptive=False, limit_one_substep_n=6.0)
+    assert {fixed.substeps_for(t) for t, _ in cases} == {4}
+    assert SubstepRule(1, adaptive=True, limit_one_substep_n=6.0).substeps_for(1e6) == 1
+    for kwargs in ({"tension_fraction": 0.0}, {"tension_fraction": 1.5},
+                   {"limit_one_substep_n": 0.0}):
+        with pytest.raises(ValueError, match=next(iter(kwargs))):
+            SubstepRule(2, adaptive=True, **{"limit_one_substep_n": 6.0, **kwargs})
+    with pytest.raises(ValueError, match="max_substeps"):
+        SubstepRule(0)
 
 
 @pytest.mark.parametrize("implicit_turn", [True, False])

@@ -72,6 +72,7 @@ class CaptureResult:
     target_geometry: TargetGeometry | None = None   # for the snapshot pictures
     thread_nodes: np.ndarray | None = None
     final_state_digest: str = ""                    # Simulation.state_digest() at the end
+    substep_counts: tuple[int, ...] = ()            # steps taken at 0, 1, 2, ... substeps
 
     def figures(self) -> dict[str, float | None]:
         """Key figures a controls engineer compares with the thesis."""
@@ -103,6 +104,9 @@ class CaptureResult:
             "tether_excess_stretch_time_s": float(t[int(np.argmax(s["tether_excess_stretch"]))]),
             # above this tension the tether solve chatters at one iteration (README: Model)
             "tether_stability_limit_n": transverse_stability_limit_n(self.scenario),
+            # what the steps cost: 1 to simulation.substeps under the tension rule
+            "substeps_mean": (sum(n * c for n, c in enumerate(self.substep_counts))
+                              / sum(self.substep_counts)) if sum(self.substep_counts) else None,
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -376,7 +380,8 @@ class CaptureRun:
                              wall_time_s=time.perf_counter() - self._wall0,
                              target_geometry=sim.target_geometry,
                              thread_nodes=sim.net.thread_nodes,
-                             final_state_digest=sim.state_digest())
+                             final_state_digest=sim.state_digest(),
+                             substep_counts=tuple(int(c) for c in sim.substep_counts))
 
     def close(self) -> None:
         self.sim.close()

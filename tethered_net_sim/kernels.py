@@ -1263,6 +1263,18 @@ def _longest_chain(ch_n):
 
 
 @njit(cache=True)
+def peak_tension(ent_tension, ch_n):
+    """Largest step-averaged group tension over every tether's spans [N] (the substep rule's
+    input: a numpy reduction over the chains' capacity would cost more)."""
+    peak = 0.0
+    for t in range(ch_n.shape[0]):
+        for k in range(ch_n[t] - 1):
+            if ent_tension[t, k] > peak:
+                peak = ent_tension[t, k]
+    return peak
+
+
+@njit(cache=True)
 def _span_length(x, p, q):
     return np.sqrt((x[q, 0] - x[p, 0]) ** 2 + (x[q, 1] - x[p, 1]) ** 2
                    + (x[q, 2] - x[p, 2]) ** 2)

@@ -60,6 +60,7 @@ WinchMode = Literal["free", "locked", "velocity"]
 PayoutVelocity = Literal["tether", "chaser"]
 TensionActiveSet = Literal["remove_only", "remove_and_add"]
 GeometricStiffness = Literal["implicit", "explicit"]
+SubstepRule = Literal["fixed", "tension"]
 TetherLayoutName = Literal["threaded", "folded", "partial"]
 CONFIGURATIONS: tuple[str, ...] = typing.get_args(Configuration)
 WINCH_MODES: tuple[str, ...] = typing.get_args(WinchMode)
@@ -387,6 +388,12 @@ class SimulationParams(_Validated):
     time_step_s: float = _positive(0.001)
     duration_s: float = _positive(20.0)
     substeps: int = _param(1, ge=1)
+    # fixed: every step takes `substeps`. tension: a step takes the fewest substeps n (at most
+    # `substeps`) that keep the last step's peak tether tension within
+    # substep_tension_fraction of the tether solve's stability limit T*(n) = n^2 m l / (3 dt^2)
+    # (README, Model: stability limit)
+    substep_rule: SubstepRule = "fixed"
+    substep_tension_fraction: float = _param(0.5, gt=0.0, le=1.0)
     iterations: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
     # how the tension-only tether solve picks its taut groups within an iteration.
@@ -424,7 +431,7 @@ class SimulationParams(_Validated):
 
     @property
     def substep_s(self) -> float:
-        """Time step of one substep."""
+        """Time step of one substep (the shortest, under the tension rule)."""
         return self.time_step_s / self.substeps
 
     @property

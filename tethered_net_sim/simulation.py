@@ -17,7 +17,9 @@ from .errors import SimulationError
 from .net_model import NetModel, build_net
 from .rigid_world import RigidWorld
 from .scenario import Scenario, ScenarioError
-from .tether_model import TetherLayout, lay_out_tether, tether_routes
+from .substep_rule import SubstepRule
+from .tether_model import (TetherLayout, lay_out_tether, tether_routes,
+                           transverse_stability_limit_n)
 
 WINCH_MODES = {"free": K.MODE_FREE, "locked": K.MODE_LOCKED, "velocity": K.MODE_VELOCITY}
 WINCH_MODE_NAMES = {v: k for k, v in WINCH_MODES.items()}
@@ -48,8 +50,15 @@ class Simulation:
         self.scenario = scenario
         sim = scenario.simulation
         self.dt_s = sim.time_step_s
-        self.n_substeps = sim.substeps
+        self.n_substeps = sim.substeps      # this step's count (the tension rule changes it)
         self.n_iterations = sim.iterations
+        limit_n = transverse_stability_limit_n(scenario, substeps=1)
+        self.substep_rule = SubstepRule(
+            sim.substeps, adaptive=sim.substep_rule == "tension" and limit_n is not None,
+            limit_one_substep_n=limit_n if limit_n is not None else np.inf,
+            tension_fraction=sim.substep_tension_fraction)
+        # steps taken at each substep count (index: count)
+        self.substep_counts = np.zeros(sim.substeps + 1, dtype=np.int64)
         self.net: NetModel = build_net(scenario)
         try:
             self.routes = tether_routes(scenario.configuration, self.net,
@@ -105,6 +114,7 @@ class Simulation:
         self.nc_i = np.ascontiguousarray(thr[:, 0])
         self.nc_j = np.ascontiguousarray(thr[:, 1])
         self.nc_rest = self.net.thread_rest_m.copy()
+        self._net_constants: dict[int, tuple] = {}
         self._update_net_constants()
         self.nc_lam = np.zeros(len(self.nc_i))
         self.nc_tension = np.zeros(len(self.nc_i))
@@ -227,12 +237,18 @@ class Simulation:
         """Hold a net node or corner mass where it is (infinite mass), e.g. for bench tests."""
         self.w[index] = 0.0
         self.v[index] = 0.0
+        self._net_constants.clear()
         self._update_net_constants()
 
     def _update_net_constants(self) -> None:
-        self.nc_alpha_t, self.nc_gamma, self.nc_denom_inv = K.net_constraint_constants(
-            1.0 / self.net.thread_stiffness_n_m, self.net.thread_damping_n_s_m,
-            self.w[self.nc_i], self.w[self.nc_j], self.dt_s / self.n_substeps)
+        """The net threads' XPBD constants for this step's substep (kept per count, for the
+        tension rule; fix_particle changes the masses and clears them)."""
+        n = self.n_substeps
+        if n not in self._net_constants:
+            self._net_constants[n] = K.net_constraint_constants(
+                1.0 / self.net.thread_stiffness_n_m, self.net.thread_damping_n_s_m,
+                self.w[self.nc_i], self.w[self.nc_j], self.dt_s / n)
+        self.nc_alpha_t, self.nc_gamma, self.nc_denom_inv = self._net_constants[n]
 
     def set_winch_command(self, mode: str, rate_rad_s: float = 0.0) -> None:
         """Winch mode and commanded rate (positive reels in), applied from the next step."""
@@ -251,6 +267,12 @@ class Simulation:
         self.rigid.set_station_keeping(enabled)
 
     def step(self) -> None:
+        if self.substep_rule.adaptive:
+            n = self.substep_rule.substeps_for(K.peak_tension(self.ent_tension, self.ch_n))
+            if n != self.n_substeps:
+                self.n_substeps = n
+                self._update_net_constants()
+        self.substep_counts[self.n_substeps] += 1
         rigid = self.rigid
         pos, vel = rigid.anchor_state()
         self.anchor_pos[:] = pos

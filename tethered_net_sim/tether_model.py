@@ -15,16 +15,18 @@ from .net_model import NetModel, nominal_node_xy
 CONFIGURATIONS = ("none", "center", "single", "double")
 
 
-def transverse_stability_limit_n(scenario) -> float | None:
+def transverse_stability_limit_n(scenario, substeps: int | None = None) -> float | None:
     """Tension above which one XPBD projection of the tether lets its shortest transverse
     wave grow: T* = m l / (3 h^2), m and l one section's mass and length, h the substep
-    (README, Model: stability limit). More iterations raise it (2: ~3.7 times), the
-    experimental implicit turn removes it on straight tethers. None without a tether."""
+    (README, Model: stability limit), at `substeps` a step (default: the scenario's, the
+    most a step takes). More iterations raise it (2: ~3.7 times), the experimental implicit
+    turn removes it on straight tethers. None without a tether."""
     if scenario.configuration == "none":
         return None
     section_m = scenario.tether.section_length_m
     mass_kg = scenario.tether.linear_density_kg_m * section_m   # as simulation.py's sections
-    h = scenario.simulation.time_step_s / scenario.simulation.substeps
+    n = scenario.simulation.substeps if substeps is None else substeps
+    h = scenario.simulation.time_step_s / n
     return float(mass_kg * section_m / (3.0 * h * h))
 
 

@@ -65,6 +65,9 @@ simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 20.0              # [s] simulated time
   substeps: 1                   # [-] XPBD substeps per time step (README: sensitivity study)
+  substep_rule: fixed           # fixed | tension: every step at `substeps`, or the fewest substeps (up to `substeps`) that
+                                # keep the last step's peak tether tension within substep_tension_fraction of the limit (README: Model)
+  substep_tension_fraction: 0.5 # [-] of the stability limit T*(n) (tension rule only)
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)

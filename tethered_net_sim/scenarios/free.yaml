@@ -91,6 +91,9 @@ simulation:                     # integrator (simulator setting)
   duration_s: 30.0              # [s] simulated time (the impact and a while after)
   substeps: 1                   # [-] XPBD substeps per time step. 1 (the controlled captures use 2): the tether
                                 # solve is stable up to m l / (3 h^2), 6.3 N here, and the free drum keeps it under 1 N
+  substep_rule: fixed           # fixed | tension: every step at `substeps`, or the fewest substeps (up to `substeps`) that
+                                # keep the last step's peak tether tension within substep_tension_fraction of the limit (README: Model)
+  substep_tension_fraction: 0.5 # [-] of the stability limit T*(n) (tension rule only)
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)

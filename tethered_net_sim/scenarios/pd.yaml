@@ -88,8 +88,11 @@ contact:                        # net/tether/corner-mass contact with the target
 simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 60.0              # [s] simulated time (Fig 4.5)
-  substeps: 2                   # [-] XPBD substeps per time step. 2, not 1: the tether solve is stable up to
-                                # m l / (3 h^2), 6.3 N at 1 substep and 25 N at 2, and the PD laws hold 20 N (README: Model)
+  substeps: 2                   # [-] XPBD substeps per time step, the most a step takes under the tension rule. 2, not 1: the
+                                # tether solve is stable up to m l / (3 h^2), 6.3 N at 1 substep and 25 N at 2, and the PD laws hold 20 N (README: Model)
+  substep_rule: tension         # fixed | tension: every step at `substeps`, or the fewest substeps that keep the last
+                                # step's peak tether tension within substep_tension_fraction of the limit (README: Model)
+  substep_tension_fraction: 0.5 # [-] of the stability limit T*(n); here 1 substep up to 3.1 N, 2 above
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
