@@ -297,9 +297,18 @@ class Simulation:
                 "runs away does this: README, known limitations; so does running a "
                 "Simulation() for longer than the duration it was made for)")
         inv_dt = 1.0 / self.dt_s
-        # (one tether: skip the numpy reduction, which costs more than the step's arithmetic)
-        j = self.impulse[0] if self.n_tethers == 1 else self.impulse.sum(axis=0)
-        force = (j[0] * inv_dt, j[1] * inv_dt, j[2] * inv_dt)
+        # the tethers' impulses summed in plain floats (a numpy reduction costs more than the
+        # arithmetic; row by row, as numpy sums along axis 0, so the sum is the same)
+        rows = self.impulse.tolist()
+        if rows:
+            jx, jy, jz = rows[0]
+            for r in rows[1:]:
+                jx += r[0]
+                jy += r[1]
+                jz += r[2]
+        else:
+            jx = jy = jz = 0.0
+        force = (jx * inv_dt, jy * inv_dt, jz * inv_dt)
         self.last_force_n = force
         if self.target_geometry is not None:
             out = self.ct_out
