@@ -377,3 +377,29 @@ def test_every_node_writes_its_stacks_on_sigusr1_and_runs_on():
     assert done.returncode == 0, done.stderr
     assert "still running" in done.stdout
     assert "in body" in done.stderr
+
+
+def test_a_node_whose_shutdown_hangs_leaves_with_its_exit_code():
+    """node_main bounds the shutdown: a ``destroy_node`` that never returns (the DDS hang) is
+    cut off after the timeout, with a warning and the body's exit code; a node whose shutdown
+    does not hang leaves at once, without the warning."""
+    code = ("import sys, time\n"
+            "from rclpy.node import Node\n"
+            "from tethered_net_sim import node_main\n"
+            "node_main.SHUTDOWN_TIMEOUT_S = 0.5\n"
+            "class Hangs(Node):\n"
+            "    def destroy_node(self):\n"
+            "        if sys.argv[1] == 'hang':\n"
+            "            time.sleep(60)\n"
+            "        return super().destroy_node()\n"
+            "sys.exit(node_main.run_node(lambda: Hangs('hangs_on_destroy'), lambda node: 3))\n")
+    import time as _time
+
+    for mode, warned in (("hang", True), ("clean", False)):
+        t0 = _time.monotonic()
+        done = subprocess.run([sys.executable, "-c", code, mode], capture_output=True,
+                              text=True, timeout=30)
+        took = _time.monotonic() - t0
+        assert done.returncode == 3, done.stderr
+        assert ("shutting down took more than 0.5 s" in done.stderr) == warned, done.stderr
+        assert took < 20.0, took      # far from the 60 s of the hang

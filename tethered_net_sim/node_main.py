@@ -4,19 +4,31 @@ A node that cannot start (bad scenario, bad parameter, unreadable recording) say
 line on stderr and exits with 2, without a traceback; Ctrl-C or SIGTERM ends it with 0 after
 its ``destroy_node``. SIGUSR1 writes every thread's Python stack to stderr and lets the node
 run on: ``tnet graph`` sends it to a node that hangs on SIGINT, so that its log says where.
+
+Shutting down is bounded: DDS can hang for good while a node's participant is destroyed
+(seen here in ``rmw_fastrtps_cpp``, in ``Node.destroy_node``, in about one graph run in 20;
+ros2/rclpy#456 and ros2/rmw_cyclonedds#104 are the same kind of hang). A node has written
+everything it owes (reports, recordings) before it shuts down, so one whose shutdown takes
+longer than `SHUTDOWN_TIMEOUT_S` says so on stderr and leaves with its exit code.
 """
 
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
+import threading
+import traceback
 from typing import Callable
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+
+SHUTDOWN_TIMEOUT_S = 3.0
 
 
 class StartupError(RuntimeError):
@@ -36,18 +48,47 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
     if hasattr(signal, "SIGUSR1"):
         faulthandler.register(signal.SIGUSR1, all_threads=True)
     node = None
+    code = 1                                # what an uncaught exception would give
     try:
         node = factory()
-        return body(node) or 0
+        code = body(node) or 0
     except errors as err:
         print(f"error: {err}", file=sys.stderr)
-        return 2
+        code = 2
     except ParameterException as err:       # e.g. duration_s:=40 where a double is declared
         print(f"error: bad parameter: {err}", file=sys.stderr)
-        return 2
+        code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        code = 0
+    except Exception:                       # printed now: a hung shutdown would lose it
+        traceback.print_exc()
+        code = 1
     finally:
+        shut_down(node, code)
+    return code
+
+
+def shut_down(node: Node | None, code: int, timeout_s: float | None = None) -> None:
+    """``destroy_node`` and ``rclpy.try_shutdown``; if they take longer than ``timeout_s``
+    (default `SHUTDOWN_TIMEOUT_S`), a line on stderr and ``os._exit(code)`` (module
+    docstring: the DDS hang)."""
+    if timeout_s is None:
+        timeout_s = SHUTDOWN_TIMEOUT_S
+
+    def leave() -> None:
+        sys.stderr.write(f"warning: shutting down took more than {timeout_s} s (the DDS "
+                         "participant did not finish its destruction); exiting without "
+                         "waiting for it\n")
+        sys.stderr.flush()
+        sys.stdout.flush()
+        os._exit(code)
+
+    watchdog = threading.Timer(timeout_s, leave)
+    watchdog.daemon = True
+    watchdog.start()
+    try:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    finally:
+        watchdog.cancel()
