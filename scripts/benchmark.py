@@ -47,6 +47,9 @@ def _report_forced_stops(what: str, run) -> None:
     they wrote on SIGUSR1 say where they hung (the logs go with the temporary folder)."""
     from tethered_net_sim.graph import _log_tail
 
+    for label in run.cut_shutdowns:
+        print(f"  {what}: {label}'s shutdown hung in DDS and was cut off by node_main",
+              flush=True)
     if not run.forced_stops:
         return
     print(f"  {what}: nodes that needed more than SIGINT to stop: {run.forced_stops}",

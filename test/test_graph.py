@@ -403,3 +403,13 @@ def test_a_node_whose_shutdown_hangs_leaves_with_its_exit_code():
         assert done.returncode == 3, done.stderr
         assert ("shutting down took more than 0.5 s" in done.stderr) == warned, done.stderr
         assert took < 20.0, took      # far from the 60 s of the hang
+
+
+def test_run_graph_names_the_nodes_whose_shutdown_was_cut_off(tmp_path):
+    """`cut_shutdowns` finds node_main's warning in a node's log, and only there."""
+    from tethered_net_sim.graph import cut_shutdowns
+    from tethered_net_sim.node_main import SHUTDOWN_CUT_MARK
+
+    (tmp_path / "winch_law.log").write_text(f"[INFO] law\nwarning: {SHUTDOWN_CUT_MARK} 3.0 s\n")
+    (tmp_path / "physics.log").write_text("[INFO] done: closure no\n")
+    assert cut_shutdowns(tmp_path, ["physics", "winch_law", "no_log"]) == ["winch_law"]

@@ -251,6 +251,7 @@ def format_ensemble(report: dict) -> str:
 
 def cmd_graph(args: argparse.Namespace) -> int:
     from .graph import STOP_GRACE_S, GraphError, compare_runs, run_graph
+    from .node_main import SHUTDOWN_TIMEOUT_S
 
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
@@ -288,11 +289,15 @@ def cmd_graph(args: argparse.Namespace) -> int:
         report = {**run.report, "graph_wall_time_s": run.wall_time_s,
                   "ros_domain_id": run.domain_id,
                   "bag": None if run.bag_path is None else str(run.bag_path),
-                  "forced_stops": run.forced_stops}
+                  "forced_stops": run.forced_stops, "cut_shutdowns": run.cut_shutdowns}
         for label, sig in run.forced_stops.items():
             print(f"tnet: warning: {scenario.name}: node {label} did not stop on SIGINT "
                   f"within {STOP_GRACE_S:g} s and was ended with {sig} (its log, with the "
                   f"stacks it wrote on SIGUSR1: {run_dir}/logs/{label}.log)", file=sys.stderr)
+        for label in run.cut_shutdowns:
+            print(f"tnet: note: {scenario.name}: node {label}'s shutdown hung in DDS and was "
+                  f"cut off after {SHUTDOWN_TIMEOUT_S:g} s (outputs were already written)",
+                  file=sys.stderr)
         if args.check_headless:
             from .capture import run_capture
             from .capture_io import write_capture_outputs

@@ -105,6 +105,8 @@ class GraphRun:
     bag_path: Path | None = None
     # nodes that did not stop on SIGINT within STOP_GRACE_S: the signal that ended them
     forced_stops: dict[str, str] = field(default_factory=dict)
+    # nodes whose shutdown hung and was cut off by node_main (they left on their own)
+    cut_shutdowns: list[str] = field(default_factory=list)
 
 
 def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S,
@@ -134,6 +136,20 @@ def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S,
         while time.monotonic() < deadline and any(p.poll() is None for p in alive.values()):
             time.sleep(0.01)
     return forced
+
+
+def cut_shutdowns(logs: Path, labels) -> list[str]:
+    """The nodes whose log has node_main's warning of a shutdown cut off (the DDS hang)."""
+    from .node_main import SHUTDOWN_CUT_MARK
+
+    found = []
+    for label in labels:
+        try:
+            if SHUTDOWN_CUT_MARK in (logs / f"{label}.log").read_text(errors="replace"):
+                found.append(label)
+        except OSError:
+            pass
+    return found
 
 
 def _log_tail(path: Path, lines: int = 15) -> str:
@@ -227,7 +243,8 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
     return GraphRun(report=json.loads(report_path.read_text()), wall_time_s=wall,
                     domain_id=lease.domain_id, out_dir=out_dir,
                     exit_codes={k: p.returncode for k, p in procs.items()},
-                    bag_path=bag_path, forced_stops=forced)
+                    bag_path=bag_path, forced_stops=forced,
+                    cut_shutdowns=cut_shutdowns(logs, procs))
 
 
 def compare_runs(a_dir: Path, b_dir: Path) -> list[str]:

@@ -29,6 +29,7 @@ from rclpy.node import Node
 
 
 SHUTDOWN_TIMEOUT_S = 3.0
+SHUTDOWN_CUT_MARK = "shutting down took more than"     # in the warning; `tnet graph` looks for it
 
 
 class StartupError(RuntimeError):
@@ -76,7 +77,7 @@ def shut_down(node: Node | None, code: int, timeout_s: float | None = None) -> N
         timeout_s = SHUTDOWN_TIMEOUT_S
 
     def leave() -> None:
-        sys.stderr.write(f"warning: shutting down took more than {timeout_s} s (the DDS "
+        sys.stderr.write(f"warning: {SHUTDOWN_CUT_MARK} {timeout_s} s (the DDS "
                          "participant did not finish its destruction); exiting without "
                          "waiting for it\n")
         sys.stderr.flush()
