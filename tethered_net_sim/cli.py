@@ -249,6 +249,114 @@ def format_ensemble(report: dict) -> str:
     return "\n".join(lines)
 
 
+CAPTURE_SWEEP_FIGURES = ("first_contact_s", "chaser_dz_m", "tether_tension_peak_n",
+                         "winch_torque_peak_n_m", "tether_length_end_m")
+DEPLOYMENT_SWEEP_FIGURES = ("peak_area_ratio", "distance_at_end_m", "tether0_final_length_m")
+
+
+def parse_vary(text: str) -> tuple[str, list]:
+    """``KEY=V1,V2,...`` or ``KEY=[V1, V2, ...]`` (YAML: ``KEY=[[0,0,0],[0,0,90]]`` varies a
+    list-valued key) -> (key, values)."""
+    key, sep, raw = text.partition("=")
+    raw = raw.strip()
+    if not sep or not key.strip() or not raw:
+        raise ScenarioError("expected KEY=V1,V2,..., e.g. contact.friction_coefficient=0.3,0.5",
+                            source=f"--vary {text!r}")
+    _, values = parse_override(f"{key}={raw if raw.startswith('[') else '[' + raw + ']'}")
+    if not isinstance(values, list):
+        raise ScenarioError("expected a list of values", source=f"--vary {text!r}")
+    return key.strip(), values
+
+
+def _cell(stats: dict | None) -> str:
+    """median (min to max) of a figure over a point's launches; one value if they agree."""
+    if stats is None:
+        return "-"
+    low, high = _fmt(stats["min"]), _fmt(stats["max"])
+    if low == high:
+        return _fmt(stats["median"])
+    return f"{_fmt(stats['median'])} ({low} to {high})"
+
+
+def _verdict_cell(counts: dict) -> str:
+    """yes / decided runs (as `tnet capture` says yes or no; for slip_off yes means it
+    slipped off); runs where the verdict could not be judged are counted apart."""
+    decided = counts["passed"] + counts["failed"]
+    if not decided:
+        return "n/a"
+    return f"{counts['passed']}/{decided}" + (f" ({counts['undecided']} n/a)"
+                                               if counts["undecided"] else "")
+
+
+def format_sweep(report: dict, figures: tuple[str, ...]) -> str:
+    """One row per grid point: its values, each verdict's yes count out of the launches that
+    decided it (captures), and the figures' median (min to max)."""
+    points = report["points"]
+    keys = list(points[0]["values"])
+    verdicts = next((list(p["verdicts"]) for p in points if p["verdicts"]), [])
+    head = [*keys, *(f"{v} yes" for v in verdicts), *figures]
+    rows = []
+    for p in points:
+        row = [_fmt(p["values"][k]) for k in keys]
+        row += [_verdict_cell(p["verdicts"][v]) if v in p["verdicts"] else "-"
+                for v in verdicts]
+        row += [_cell(p["figures"].get(f)) for f in figures]
+        if p["stopped"]:
+            row[-1] += f"  [{len(p['stopped'])} stopped]"
+        rows.append(row)
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
+    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join(lines)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import grid_points, is_capture, run_sweep, sweep_report
+
+    vary = [parse_vary(text) for text in args.vary]
+    points = grid_points(args.scenario, vary, _overrides(args))
+    capture = is_capture(points[0].scenario)
+    if capture:
+        _warn_tether_stability([p.scenario for p in points])
+    figures = (tuple(f.strip() for f in args.figures.split(",") if f.strip()) if args.figures
+               else CAPTURE_SWEEP_FIGURES if capture else DEPLOYMENT_SWEEP_FIGURES)
+    members = args.ensemble or 1
+
+    def on_done(done: int, total: int, point, member: dict) -> None:
+        if args.quiet:
+            return
+        at = ", ".join(f"{k}={_fmt(v)}" for k, v in point.values.items())
+        how = (f"stopped: {member['stopped']}" if "stopped" in member
+               else f"{member['wall_time_s']:.1f} s")
+        print(f"sweep {done}/{total}: {at}, launch {member['launch_change']:+g}: {how}",
+              file=sys.stderr, flush=True)
+
+    with _target_errors():
+        results = run_sweep(points, members, args.spread, jobs=args.jobs, on_done=on_done)
+    report = {"scenario": points[0].scenario.name, "varied": [k for k, _ in vary],
+              "fixed": _overrides(args), "launches_per_point": members,
+              "spread": args.spread, **sweep_report(points, results)}
+    run_dir = Path(args.out) / points[0].scenario.name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "sweep.json").write_text(json.dumps(report, indent=2) + "\n")
+    unknown = [f for f in figures if all(f not in p["figures"] for p in report["points"])]
+    if unknown:       # after the runs are saved: a typo here loses nothing
+        known = ", ".join(next((list(p["figures"]) for p in report["points"]
+                                if p["figures"]), [])) or "none"
+        raise ScenarioError(f"unknown figure(s) {', '.join(unknown)} (the runs are saved in "
+                            f"{run_dir}/sweep.json); this sweep has: {known}", "--figures")
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(f"{report['scenario']}: {len(points)} grid points x {members} launch"
+              f"{'es' if members > 1 else ''}" + (f" (corner speed changed by 0, "
+                                                  f"+-{args.spread:g}, ...)" if members > 1
+                                                  else ""))
+        print(format_sweep(report, figures))
+        print(f"  every run's figures and verdicts in {run_dir}/sweep.json")
+    return 0
+
+
 def cmd_graph(args: argparse.Namespace) -> int:
     from .graph import STOP_GRACE_S, GraphError, compare_runs, run_graph
     from .node_main import SHUTDOWN_TIMEOUT_S
@@ -402,11 +510,12 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_ensemble_arguments(p: argparse.ArgumentParser) -> None:
+def _add_ensemble_arguments(p: argparse.ArgumentParser,
+                            writes: str = "writes ensemble.json, no plots") -> None:
     p.add_argument("--ensemble", type=int, default=None, metavar="N",
                    help="run N launches that differ by a tiny change of the corner speed and "
                    "print the spread of the figures (and the verdict counts of a capture; "
-                   "README: convergence); writes ensemble.json, no plots")
+                   f"README: convergence); {writes}")
     p.add_argument("--spread", type=float, default=1e-9, metavar="S",
                    help="relative change of the corner speed between ensemble members "
                    "(default 1e-9)")
@@ -448,6 +557,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_capture)
+
+    p = sub.add_parser("sweep", help="run a scenario over a grid of parameter values (each "
+                                     "point optionally an ensemble) and tabulate verdicts "
+                                     "and figures")
+    p.add_argument("scenario", help="scenario name (capture or deployment) or a YAML path")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,..",
+                   help="a grid axis, e.g. --vary control.pd.kp_rad_s_per_n=-1,-2,-4 (YAML "
+                        "values; a list-valued key as KEY=[[0,0,0],[0,0,90]]); repeat for "
+                        "more axes")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter at every point")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated time [s] (same as --set simulation.duration_s=S)")
+    p.add_argument("--jobs", type=int, default=1, metavar="J",
+                   help="worker processes (default 1; the runs are independent, so J cores "
+                        "take about 1/J of the time, with the same results)")
+    p.add_argument("--figures", default=None, metavar="F1,F2,..",
+                   help="figures to tabulate (default: " + ", ".join(CAPTURE_SWEEP_FIGURES)
+                   + " for captures; " + ", ".join(DEPLOYMENT_SWEEP_FIGURES)
+                   + " for deployments); sweep.json has them all")
+    p.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
+    _add_ensemble_arguments(p, writes="at every grid point")
+    p.add_argument("--json", action="store_true", help="print the sweep as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("graph", help="run a capture scenario through the ROS 2 node graph "
                                      "(physics and controller nodes as processes)")

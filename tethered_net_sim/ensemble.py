@@ -96,13 +96,14 @@ def _launch(offset: float, scenario: Scenario) -> dict:
             "corner_mass_speed_m_s": scenario.initial_conditions.corner_mass_speed_m_s}
 
 
-def _member(offset: float, scenario: Scenario, figures: dict, verdicts: dict, digest: str,
-            wall_time_s: float) -> dict:
+def member_record(offset: float, scenario: Scenario, figures: dict, verdicts: dict,
+                  digest: str, wall_time_s: float) -> dict:
+    """A member that ran to the end: its launch, figures, verdicts, digest and wall time."""
     return {**_launch(offset, scenario), "figures": figures, "verdicts": verdicts,
             "final_state_digest": digest, "wall_time_s": wall_time_s}
 
 
-def _stopped(offset: float, scenario: Scenario, exc: SimulationError) -> dict:
+def stopped_record(offset: float, scenario: Scenario, exc: SimulationError | str) -> dict:
     """A member whose run stopped: one sample of the launch all the same, so it is kept."""
     return {**_launch(offset, scenario), "stopped": str(exc)}
 
@@ -125,9 +126,9 @@ def _run_members(scenario: Scenario, members: int, spread: float,
         try:
             ran = run_one(member, progress_for(k) if progress_for else None)
         except SimulationError as exc:
-            out.append(_stopped(offset, member, exc))
+            out.append(stopped_record(offset, member, exc))
             continue
-        out.append(_member(offset, member, *ran))
+        out.append(member_record(offset, member, *ran))
     return EnsembleResult(scenario.name, spread, out)
 
 

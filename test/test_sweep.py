@@ -1,0 +1,139 @@
+"""Parameter sweeps (`tethered_net_sim.sweep`, `tnet sweep`): the grid, its validation, and
+that running the points in worker processes gives each point's own run, bit for bit."""
+import json
+
+import pytest
+
+from tethered_net_sim import cli, sweep
+from tethered_net_sim.deployment import run_deployment
+from tethered_net_sim.errors import SimulationError
+from tethered_net_sim.scenario import ScenarioError, load_scenario
+
+SHORT = {"simulation.duration_s": 0.3}
+
+
+def test_the_grid_is_the_product_of_the_axes_with_the_fixed_overrides_everywhere():
+    points = sweep.grid_points("double", [("net.damping_ratio", [0.05, 0.2]),
+                                          ("tether.density_kg_m3", [149.8, 400.0, 1390.0])],
+                               SHORT)
+    assert [p.values for p in points] == [
+        {"net.damping_ratio": d, "tether.density_kg_m3": rho}
+        for d in (0.05, 0.2) for rho in (149.8, 400.0, 1390.0)]
+    for p in points:
+        assert p.scenario.net.damping_ratio == p.values["net.damping_ratio"]
+        assert p.scenario.tether.density_kg_m3 == p.values["tether.density_kg_m3"]
+        assert p.scenario.simulation.duration_s == 0.3
+
+
+@pytest.mark.parametrize("vary, fixed, words", [
+    ([], {}, "at least one --vary"),
+    ([("net.damping_ratio", [0.1]), ("net.damping_ratio", [0.2])], {}, "varied twice"),
+    ([("net.damping_ratio", [0.1])], {"net.damping_ratio": 0.2}, "both set and varied"),
+    ([("net.damping_ratio", [])], {}, "no values"),
+    ([("net.damping_ratio", [0.1, -1.0])], {}, "net.damping_ratio=-1.0"),
+    ([("net.dampin_ratio", [0.1])], {}, "unknown key"),
+])
+def test_a_bad_grid_is_refused_before_anything_runs_naming_what_is_wrong(vary, fixed, words):
+    with pytest.raises(ScenarioError, match=words.replace(".", r"\.")):
+        sweep.grid_points("double", vary, fixed)
+
+
+def test_worker_processes_give_each_points_own_run_bit_for_bit():
+    """Two workers, two points of two launches each: member 0 of a point is the point's own
+    scenario run in this process (same final state digest), and the second launch differs."""
+    points = sweep.grid_points("double", [("net.damping_ratio", [0.05, 0.2])], SHORT)
+    done = []
+    results = sweep.run_sweep(points, members=2, jobs=2,
+                              on_done=lambda n, total, p, m: done.append((n, total)))
+    assert sorted(done) == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    for p, r in zip(points, results):
+        own = run_deployment(p.scenario).final_state_digest
+        assert r.members[0]["final_state_digest"] == own
+        assert r.members[0]["launch_change"] == 0.0 and r.members[1]["launch_change"] == 1e-9
+        assert r.members[1]["final_state_digest"] != own
+    serial = sweep.run_sweep(points, members=2, jobs=1)
+    assert [[m["final_state_digest"] for m in r.members] for r in serial] == \
+        [[m["final_state_digest"] for m in r.members] for r in results]
+
+
+def test_a_run_that_stops_is_kept_as_a_stopped_sample(monkeypatch):
+    real = sweep._run_one
+
+    def stops_at_high_damping(scenario):
+        if scenario.net.damping_ratio > 0.1:
+            raise SimulationError("the tether particle pool is exhausted at t = 0.2 s")
+        return real(scenario)
+
+    monkeypatch.setattr(sweep, "_run_one", stops_at_high_damping)
+    points = sweep.grid_points("double", [("net.damping_ratio", [0.05, 0.2])], SHORT)
+    report = sweep.sweep_report(points, sweep.run_sweep(points, members=1, jobs=1))
+    first, second = report["points"]
+    assert first["stopped"] == [] and first["figures"]["peak_area_ratio"]["members"] == 1
+    assert second["stopped"] == [{"launch_change": 0.0,
+                                  "reason": "the tether particle pool is exhausted at t = 0.2 s"}]
+
+
+def test_run_counts_and_jobs_are_checked():
+    points = sweep.grid_points("double", [("net.damping_ratio", [0.1])], SHORT)
+    with pytest.raises(ScenarioError, match="more than"):
+        sweep.run_sweep(points, members=sweep.MAX_RUNS + 1)
+    with pytest.raises(ScenarioError, match="jobs"):
+        sweep.run_sweep(points, jobs=0)
+
+
+@pytest.mark.parametrize("text, key, values", [
+    ("contact.friction_coefficient=0.3,0.5", "contact.friction_coefficient", [0.3, 0.5]),
+    ("winch.payout_velocity=chaser,tether", "winch.payout_velocity", ["chaser", "tether"]),
+    ("target.orientation_rpy_deg=[[0,0,0],[0,0,90]]", "target.orientation_rpy_deg",
+     [[0, 0, 0], [0, 0, 90]]),
+    ("simulation.substeps=[1, 2]", "simulation.substeps", [1, 2]),
+])
+def test_vary_takes_comma_lists_and_yaml_lists(text, key, values):
+    assert cli.parse_vary(text) == (key, values)
+
+
+@pytest.mark.parametrize("text", ["contact.friction_coefficient", "=0.3", "k=", "k=[0.3"])
+def test_a_malformed_vary_is_refused(text):
+    with pytest.raises(ScenarioError):
+        cli.parse_vary(text)
+
+
+def test_tnet_sweep_prints_a_row_per_point_and_saves_every_run(tmp_path, capsys):
+    code = cli.main(["sweep", "pd", "--vary", "contact.friction_coefficient=0.3,0.5",
+                     "--duration", "0.3", "--out", str(tmp_path), "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0].startswith("pd: 2 grid points x 1 launch")
+    assert "closure yes" in lines[1] and "first_contact_s" in lines[1]
+    assert lines[2].split()[0] == "0.300" and lines[3].split()[0] == "0.500"
+    report = json.loads((tmp_path / "pd" / "sweep.json").read_text())
+    assert [p["values"] for p in report["points"]] == [
+        {"contact.friction_coefficient": 0.3}, {"contact.friction_coefficient": 0.5}]
+    assert report["fixed"] == {"simulation.duration_s": 0.3}
+    assert report["points"][0]["verdicts"]["closure"] == {"passed": 0, "failed": 0,
+                                                         "undecided": 1}
+
+
+def test_tnet_sweep_names_an_unknown_figure_after_saving_the_runs(tmp_path, capsys):
+    code = cli.main(["sweep", "double", "--vary", "net.damping_ratio=0.1", "--duration", "0.3",
+                     "--figures", "peak_area_ratio,peak_area", "--out", str(tmp_path),
+                     "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "--figures: unknown figure(s) peak_area " in err and "peak_area_ratio" in err
+    assert (tmp_path / "double" / "sweep.json").exists()
+
+
+def test_tnet_sweep_refuses_a_bad_grid_point_with_exit_2(tmp_path, capsys):
+    code = cli.main(["sweep", "double", "--vary", "net.damping_ratio=0.1,-0.5",
+                     "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "net.damping_ratio=-0.5" in err
+    assert not (tmp_path / "double").exists()
+
+
+def test_load_scenario_is_what_a_point_runs():
+    """A point's scenario is the loader's, with the same overrides: nothing else changes."""
+    (point,) = sweep.grid_points("double", [("net.damping_ratio", [0.2])], SHORT)
+    assert point.scenario == load_scenario("double", {**SHORT, "net.damping_ratio": 0.2})
