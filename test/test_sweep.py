@@ -59,10 +59,10 @@ def test_worker_processes_give_each_points_own_run_bit_for_bit():
 def test_a_run_that_stops_is_kept_as_a_stopped_sample(monkeypatch):
     real = sweep._run_one
 
-    def stops_at_high_damping(scenario):
+    def stops_at_high_damping(scenario, kind=None):
         if scenario.net.damping_ratio > 0.1:
             raise SimulationError("the tether particle pool is exhausted at t = 0.2 s")
-        return real(scenario)
+        return real(scenario, kind)
 
     monkeypatch.setattr(sweep, "_run_one", stops_at_high_damping)
     points = sweep.grid_points("double", [("net.damping_ratio", [0.05, 0.2])], SHORT)
@@ -137,3 +137,36 @@ def test_load_scenario_is_what_a_point_runs():
     """A point's scenario is the loader's, with the same overrides: nothing else changes."""
     (point,) = sweep.grid_points("double", [("net.damping_ratio", [0.2])], SHORT)
     assert point.scenario == load_scenario("double", {**SHORT, "net.damping_ratio": 0.2})
+
+
+@pytest.mark.parametrize("command, name", [("deploy", "double"), ("capture", "pd")])
+def test_an_ensemble_over_two_jobs_is_the_ensemble_in_one_process(command, name, tmp_path,
+                                                                  capsys):
+    reports = []
+    for jobs in ("1", "2"):
+        assert cli.main([command, name, "--duration", "0.3", "--ensemble", "3", "--jobs", jobs,
+                         "--json", "--quiet", "--out", str(tmp_path / jobs)]) == 0
+        report = json.loads(capsys.readouterr().out)[name]
+        for run in report["runs"]:
+            assert run.pop("wall_time_s") > 0.0
+        reports.append(report)
+    assert reports[0] == reports[1]
+    assert len({run["final_state_digest"] for run in reports[0]["runs"]}) == 3
+
+
+def test_runs_that_stop_in_worker_processes_are_kept_as_stopped_samples(tmp_path, capsys):
+    """The drum paying out at 52 m/s exhausts the particle pool (test_deployment): in two
+    workers, as in one process, each launch is kept with the reason."""
+    argv = ["deploy", "double", "--duration", "2", "--quiet", "--out", str(tmp_path),
+            "--set", "winch.mode=velocity", "--set", "winch.max_rate_rad_s=1000",
+            "--set", "winch.commanded_rate_rad_s=-1000", "--ensemble", "2", "--json"]
+    assert cli.main(argv + ["--jobs", "2"]) == 0
+    report = json.loads(capsys.readouterr().out)["double"]
+    assert [s["launch_change"] for s in report["stopped"]] == [0.0, 1e-9]
+    assert all("pool is exhausted" in s["reason"] for s in report["stopped"])
+
+
+@pytest.mark.parametrize("extra", [["--jobs", "2"], ["--jobs", "0", "--ensemble", "2"]])
+def test_bad_jobs_are_refused(extra, capsys):
+    assert cli.main(["deploy", "double", "--duration", "0.3", "--quiet", *extra]) == 2
+    assert "--jobs" in capsys.readouterr().err

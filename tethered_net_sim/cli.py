@@ -80,6 +80,12 @@ class _Progress:
                 print(f"{self.label}: {t_s:.2f} / {total_s:.2f} s", file=sys.stderr, flush=True)
 
 
+def _no_jobs_without_ensemble(args: argparse.Namespace) -> None:
+    if args.jobs != 1 and args.ensemble is None:
+        raise ScenarioError("runs an ensemble's launches in parallel: give --ensemble N too",
+                            "--jobs")
+
+
 def _overrides(args: argparse.Namespace) -> dict:
     """--set KEY=VALUE pairs, plus --duration as simulation.duration_s."""
     overrides = dict(parse_override(text) for text in args.set)
@@ -91,6 +97,7 @@ def _overrides(args: argparse.Namespace) -> dict:
 def cmd_deploy(args: argparse.Namespace) -> int:
     from .deployment import run_deployment, write_series_csv
 
+    _no_jobs_without_ensemble(args)
     overrides = _overrides(args)
     names = list(THESIS_CONFIGURATIONS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
@@ -98,7 +105,7 @@ def cmd_deploy(args: argparse.Namespace) -> int:
     if args.ensemble is not None:
         from .ensemble import run_deployment_ensemble
 
-        return _ensembles(args, scenarios, out_dir, run_deployment_ensemble)
+        return _ensembles(args, scenarios, out_dir, run_deployment_ensemble, "deployment")
     results = []
     for scenario in scenarios:
         progress = _Progress(scenario.name, enabled=not args.quiet)
@@ -179,6 +186,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     from .capture import run_capture
     from .capture_io import capture_report, write_capture_outputs
 
+    _no_jobs_without_ensemble(args)
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
@@ -187,7 +195,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     if args.ensemble is not None:
         from .ensemble import run_capture_ensemble
 
-        return _ensembles(args, scenarios, out_dir, run_capture_ensemble)
+        return _ensembles(args, scenarios, out_dir, run_capture_ensemble, "capture")
     summary = {}
     for scenario in scenarios:
         progress = _Progress(scenario.name, enabled=not args.quiet)
@@ -205,16 +213,33 @@ def cmd_capture(args: argparse.Namespace) -> int:
     return 0
 
 
-def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner) -> int:
-    """Run an ensemble of each scenario with ``runner`` (ensemble.run_*_ensemble), print each
-    summary and write it to <out>/<name>/ensemble.json."""
+def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
+               kind: str) -> int:
+    """Run an ensemble of each scenario with ``runner`` (ensemble.run_*_ensemble), or over
+    ``--jobs`` worker processes (sweep.run_sweep, the same members), print each summary and
+    write it to <out>/<name>/ensemble.json."""
+    if args.jobs < 1:
+        raise ScenarioError(f"must be at least 1, got {args.jobs}", "--jobs")
     summary = {}
     for scenario in scenarios:
         def progress_for(k: int, name: str = scenario.name):
             return _Progress(f"{name} [{k + 1}/{args.ensemble}]", enabled=not args.quiet)
 
+        def on_done(done: int, total: int, point, member: dict, name: str = scenario.name):
+            if not args.quiet:
+                how = (f"stopped: {member['stopped']}" if "stopped" in member
+                       else f"{member['wall_time_s']:.1f} s")
+                print(f"{name}: launch {member['launch_change']:+g} done ({done}/{total}): "
+                      f"{how}", file=sys.stderr, flush=True)
+
         with _target_errors():
-            result = runner(scenario, args.ensemble, args.spread, progress_for=progress_for)
+            if args.jobs > 1:
+                from .sweep import SweepPoint, run_sweep
+
+                (result,) = run_sweep([SweepPoint({}, scenario)], args.ensemble, args.spread,
+                                      jobs=args.jobs, on_done=on_done, kind=kind)
+            else:
+                result = runner(scenario, args.ensemble, args.spread, progress_for=progress_for)
         report = result.summary()
         run_dir = out_dir / scenario.name
         run_dir.mkdir(parents=True, exist_ok=True)
@@ -519,6 +544,10 @@ def _add_ensemble_arguments(p: argparse.ArgumentParser,
     p.add_argument("--spread", type=float, default=1e-9, metavar="S",
                    help="relative change of the corner speed between ensemble members "
                    "(default 1e-9)")
+    p.add_argument("--jobs", type=int, default=1, metavar="J",
+                   help="worker processes for the launches (default 1; the runs are "
+                        "independent, so J cores take about 1/J of the time, with the same "
+                        "results)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -570,9 +599,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a parameter at every point")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (same as --set simulation.duration_s=S)")
-    p.add_argument("--jobs", type=int, default=1, metavar="J",
-                   help="worker processes (default 1; the runs are independent, so J cores "
-                        "take about 1/J of the time, with the same results)")
     p.add_argument("--figures", default=None, metavar="F1,F2,..",
                    help="figures to tabulate (default: " + ", ".join(CAPTURE_SWEEP_FIGURES)
                    + " for captures; " + ", ".join(DEPLOYMENT_SWEEP_FIGURES)

@@ -66,9 +66,10 @@ def grid_points(name: str, vary: Sequence[tuple[str, Sequence[object]]],
     return points
 
 
-def _run_one(scenario: Scenario) -> tuple:
-    """One run -> (figures, verdicts, digest, wall time); a worker process calls this."""
-    if is_capture(scenario):
+def _run_one(scenario: Scenario, kind: str | None = None) -> tuple:
+    """One run -> (figures, verdicts, digest, wall time); a worker process calls this.
+    ``kind``: "capture" or "deployment" (None: from the scenario, `is_capture`)."""
+    if kind == "capture" or (kind is None and is_capture(scenario)):
         from .capture import run_capture
 
         result = run_capture(scenario)
@@ -81,22 +82,23 @@ def _run_one(scenario: Scenario) -> tuple:
             result.wall_time_s)
 
 
-def _run_or_stop(job: tuple[int, Scenario]) -> tuple[int, str, object]:
+def _run_or_stop(job: tuple[int, Scenario, str | None]) -> tuple[int, str, object]:
     """(index, "ran", figures...) or (index, "stopped", reason): a run that stops is one
     sample of the launch all the same, so it is kept (the reason as text: it is pickled)."""
-    k, scenario = job
+    k, scenario, kind = job
     try:
-        return k, "ran", _run_one(scenario)
+        return k, "ran", _run_one(scenario, kind)
     except SimulationError as exc:
         return k, "stopped", str(exc)
 
 
 def run_sweep(points: Sequence[SweepPoint], members: int = 1, spread: float = 1e-9, *,
-              jobs: int = 1, on_done: Callable[[int, int, SweepPoint, dict], None] | None = None
-              ) -> list[EnsembleResult]:
+              jobs: int = 1, on_done: Callable[[int, int, SweepPoint, dict], None] | None = None,
+              kind: str | None = None) -> list[EnsembleResult]:
     """Each point as an ensemble of ``members`` launches (member 0: the point itself), the
     runs spread over ``jobs`` worker processes (1: in this process). ``on_done(done, total,
-    point, member)`` is called as each run ends, in the order they end."""
+    point, member)`` is called as each run ends, in the order they end. ``kind``: run every
+    point as a "capture" or a "deployment" (None: each as its scenario says)."""
     runs = [(i, offset, member) for i, p in enumerate(points)
             for offset, member in member_scenarios(p.scenario, members, spread)]
     if len(runs) > MAX_RUNS:
@@ -113,7 +115,7 @@ def run_sweep(points: Sequence[SweepPoint], members: int = 1, spread: float = 1e
         if on_done is not None:
             on_done(sum(m is not None for m in out), len(runs), points[i], out[k])
 
-    jobs_in = [(k, member) for k, (_, _, member) in enumerate(runs)]
+    jobs_in = [(k, member, kind) for k, (_, _, member) in enumerate(runs)]
     if jobs == 1 or len(runs) == 1:
         for job in jobs_in:
             record(*_run_or_stop(job))
