@@ -127,6 +127,21 @@ def test_single_stays_far_below_double(thesis_runs):
             < 0.5 * thesis_runs["double"].indices["peak_area_ratio"])
 
 
+def test_threaded_through_its_rings_single_stays_closed_while_double_opens():
+    """The thesis' direction, with the tether threaded along the stowed route (every metre the
+    opening net needs drawn from the winch through the rings) and a light tether (0.19 g/m):
+    single stays under 0.2 and under half of double. Five launches of each (README,
+    deployment) give single 0.077-0.145 and double 0.366-0.672, so one launch has a margin
+    of 0.05 on the first bound and of 0.04 on the second at the worst pairing. Double's 0.8
+    is not reached (the xfail above)."""
+    overrides = {"tether.initial_layout": "threaded", "simulation.substeps": 4,
+                 "tether.density_kg_m3": 14.98}
+    peak = {name: run_deployment(load_scenario(name, overrides)).indices["peak_area_ratio"]
+            for name in ("single", "double")}
+    assert peak["single"] < 0.2
+    assert peak["single"] < 0.5 * peak["double"]
+
+
 def test_cli_deploy_prints_json_and_writes_outputs(tmp_path, capsys):
     rc = main(["deploy", "double", "--duration", "0.5", "--json", "--quiet",
                "--out", str(tmp_path)])
