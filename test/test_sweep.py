@@ -166,6 +166,15 @@ def test_runs_that_stop_in_worker_processes_are_kept_as_stopped_samples(tmp_path
     assert all("pool is exhausted" in s["reason"] for s in report["stopped"])
 
 
+def test_tnet_sweep_refuses_an_empty_ensemble_and_a_missing_scenario(capsys):
+    assert cli.main(["sweep", "double", "--vary", "net.damping_ratio=0.1", "--ensemble", "0",
+                     "--quiet"]) == 2
+    assert "--ensemble" in capsys.readouterr().err
+    assert cli.main(["sweep", "nosuch", "--vary", "net.damping_ratio=0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "no such scenario" in err and "grid point" not in err
+
+
 @pytest.mark.parametrize("extra", [["--jobs", "2"], ["--jobs", "0", "--ensemble", "2"]])
 def test_bad_jobs_are_refused(extra, capsys):
     assert cli.main(["deploy", "double", "--duration", "0.3", "--quiet", *extra]) == 2

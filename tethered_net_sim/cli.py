@@ -287,7 +287,10 @@ def parse_vary(text: str) -> tuple[str, list]:
     if not sep or not key.strip() or not raw:
         raise ScenarioError("expected KEY=V1,V2,..., e.g. contact.friction_coefficient=0.3,0.5",
                             source=f"--vary {text!r}")
-    _, values = parse_override(f"{key}={raw if raw.startswith('[') else '[' + raw + ']'}")
+    try:
+        _, values = parse_override(f"{key}={raw if raw.startswith('[') else '[' + raw + ']'}")
+    except ScenarioError as exc:
+        raise ScenarioError(exc.reason, source=f"--vary {text!r}") from None
     if not isinstance(values, list):
         raise ScenarioError("expected a list of values", source=f"--vary {text!r}")
     return key.strip(), values
@@ -345,7 +348,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         _warn_tether_stability([p.scenario for p in points])
     figures = (tuple(f.strip() for f in args.figures.split(",") if f.strip()) if args.figures
                else CAPTURE_SWEEP_FIGURES if capture else DEPLOYMENT_SWEEP_FIGURES)
-    members = args.ensemble or 1
+    members = 1 if args.ensemble is None else args.ensemble
 
     def on_done(done: int, total: int, point, member: dict) -> None:
         if args.quiet:

@@ -54,6 +54,7 @@ def grid_points(name: str, vary: Sequence[tuple[str, Sequence[object]]],
     for key, values in vary:
         if len(values) == 0:
             raise ScenarioError(f"{key}: no values to vary over", "--vary")
+    load_scenario(name, fixed)      # the scenario itself and the fixed overrides, named as such
     points = []
     for combo in itertools.product(*(values for _, values in vary)):
         values = dict(zip(keys, combo))
