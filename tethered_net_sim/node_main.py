@@ -6,7 +6,7 @@ its ``destroy_node``. SIGUSR1 writes every thread's Python stack to stderr and l
 run on: ``tnet graph`` sends it to a node that hangs on SIGINT, so that its log says where.
 
 Shutting down is bounded: DDS can hang for good while a node's participant is destroyed
-(seen here in ``rmw_fastrtps_cpp``, in ``Node.destroy_node``, in about one graph run in 20;
+(seen here in ``rmw_fastrtps_cpp``, in ``Node.destroy_node``, in one graph run in 10 to 30;
 ros2/rclpy#456 and ros2/rmw_cyclonedds#104 are the same kind of hang). A node has written
 everything it owes (reports, recordings) before it shuts down, so one whose shutdown takes
 longer than `SHUTDOWN_TIMEOUT_S` says so on stderr and leaves with its exit code.
