@@ -107,6 +107,7 @@ def test_tnet_sweep_prints_a_row_per_point_and_saves_every_run(tmp_path, capsys)
     assert lines[0].startswith("pd: 2 grid points x 1 launch")
     assert "closure yes" in lines[1] and "first_contact_s" in lines[1]
     assert lines[2].split()[0] == "0.300" and lines[3].split()[0] == "0.500"
+    assert (tmp_path / "pd" / "sweep.png").stat().st_size > 10_000
     report = json.loads((tmp_path / "pd" / "sweep.json").read_text())
     assert [p["values"] for p in report["points"]] == [
         {"contact.friction_coefficient": 0.3}, {"contact.friction_coefficient": 0.5}]
@@ -179,3 +180,10 @@ def test_tnet_sweep_refuses_an_empty_ensemble_and_a_missing_scenario(capsys):
 def test_bad_jobs_are_refused(extra, capsys):
     assert cli.main(["deploy", "double", "--duration", "0.3", "--quiet", *extra]) == 2
     assert "--jobs" in capsys.readouterr().err
+
+
+def test_no_plots_skips_the_sweep_picture(tmp_path):
+    assert cli.main(["sweep", "double", "--vary", "net.damping_ratio=0.1,0.2", "--duration",
+                     "0.3", "--no-plots", "--quiet", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "double" / "sweep.json").exists()
+    assert not (tmp_path / "double" / "sweep.png").exists()

@@ -373,6 +373,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                 if p["figures"]), [])) or "none"
         raise ScenarioError(f"unknown figure(s) {', '.join(unknown)} (the runs are saved in "
                             f"{run_dir}/sweep.json); this sweep has: {known}", "--figures")
+    if not args.no_plots:
+        from .sweep_plots import plot_sweep
+
+        plot_sweep(report, figures, run_dir / "sweep.png")
     if args.json:
         print(json.dumps(report, indent=2))
     else:
@@ -381,7 +385,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                                   f"+-{args.spread:g}, ...)" if members > 1
                                                   else ""))
         print(format_sweep(report, figures))
-        print(f"  every run's figures and verdicts in {run_dir}/sweep.json")
+        print(f"  every run's figures and verdicts in {run_dir}/sweep.json"
+              + ("" if args.no_plots else f", the table as a plot in {run_dir}/sweep.png"))
     return 0
 
 
@@ -609,6 +614,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
     _add_ensemble_arguments(p, writes="at every grid point")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
+    p.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_sweep)
 
