@@ -187,3 +187,33 @@ def test_no_plots_skips_the_sweep_picture(tmp_path):
                      "0.3", "--no-plots", "--quiet", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "double" / "sweep.json").exists()
     assert not (tmp_path / "double" / "sweep.png").exists()
+
+
+def test_sigterm_ends_a_parallel_sweep_and_its_workers(tmp_path):
+    """SIGTERM (what `timeout` or a service manager sends) to `tnet sweep --jobs 2` while its
+    workers run: it exits with 143 at once, and no worker of its process group is left."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tethered_net_sim.cli", "sweep", "pd", "--vary",
+         "contact.friction_coefficient=0.3,0.5", "--jobs", "2", "--quiet", "--out",
+         str(tmp_path)], start_new_session=True, stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)                 # the workers are spawned and inside their 60 s runs
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=20) == 143
+    assert "Traceback" not in proc.stderr.read()
+    proc.stderr.close()
+    deadline = time.monotonic() + 5.0
+    while True:
+        try:
+            os.killpg(proc.pid, 0)  # someone of the group is still there
+        except ProcessLookupError:
+            break
+        assert time.monotonic() < deadline, "a worker outlived tnet sweep"
+        time.sleep(0.1)
