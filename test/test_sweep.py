@@ -217,3 +217,14 @@ def test_sigterm_ends_a_parallel_sweep_and_its_workers(tmp_path):
             break
         assert time.monotonic() < deadline, "a worker outlived tnet sweep"
         time.sleep(0.1)
+
+
+def test_long_grid_values_show_as_numbered_labels_with_a_legend():
+    profile_a = [{"start_s": 0.0, "mode": "free"}, {"start_s": 15.0, "mode": "locked"}]
+    profile_b = [{"start_s": 0.0, "mode": "free"}]
+    points = [{"values": {"lead_in": v, "mu": m}} for v in (profile_a, profile_b)
+              for m in (0.3, 0.5)]
+    labels, legend = sweep.sweep_value_labels(points)
+    assert [row["lead_in"] for row in labels] == ["[1]", "[1]", "[2]", "[2]"]
+    assert [row["mu"] for row in labels] == ["0.300", "0.500", "0.300", "0.500"]
+    assert legend == [f"  lead_in [1] = {profile_a}", f"  lead_in [2] = {profile_b}"]

@@ -319,13 +319,16 @@ def _verdict_cell(counts: dict) -> str:
 def format_sweep(report: dict, figures: tuple[str, ...]) -> str:
     """One row per grid point: its values, each verdict's yes count out of the launches that
     decided it (captures), and the figures' median (min to max)."""
+    from .sweep import sweep_value_labels
+
     points = report["points"]
     keys = list(points[0]["values"])
+    labels, legend = sweep_value_labels(points)
     verdicts = next((list(p["verdicts"]) for p in points if p["verdicts"]), [])
     head = [*keys, *(f"{v} yes" for v in verdicts), *figures]
     rows = []
-    for p in points:
-        row = [_fmt(p["values"][k]) for k in keys]
+    for p, label in zip(points, labels):
+        row = [label[k] for k in keys]
         row += [_verdict_cell(p["verdicts"][v]) if v in p["verdicts"] else "-"
                 for v in verdicts]
         row += [_cell(p["figures"].get(f)) for f in figures]
@@ -335,7 +338,7 @@ def format_sweep(report: dict, figures: tuple[str, ...]) -> str:
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
     lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(lines)
+    return "\n".join(lines + legend)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

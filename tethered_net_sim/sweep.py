@@ -25,6 +25,8 @@ from .scenario import Scenario, ScenarioError, load_scenario
 
 #: most grid points x members a sweep may run (a typo in a range should not start 10,000 runs)
 MAX_RUNS = 2000
+#: a grid value whose text is longer than this (a list of segments) shows as [k] in tables
+SWEEP_VALUE_WIDTH = 24
 
 
 @dataclass(frozen=True)
@@ -138,3 +140,31 @@ def sweep_report(points: Sequence[SweepPoint], results: Sequence[EnsembleResult]
     """What `tnet sweep` prints as JSON and writes to sweep.json."""
     return {"points": [{"values": p.values, **r.summary()} for p, r in zip(points, results)]}
 
+
+def value_text(value: object) -> str:
+    """A grid value as the table shows it (floats to 3 decimals, as `tnet`'s tables do)."""
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    return str(value)
+
+
+def sweep_value_labels(points: list[dict]) -> tuple[list[dict], list[str]]:
+    """Each point's values as table text, and a legend for the long ones: a value whose text
+    is longer than SWEEP_VALUE_WIDTH shows as [k], k its place among that axis' values."""
+    keys = list(points[0]["values"])
+    seen: dict[str, list[str]] = {k: [] for k in keys}
+    labels = []
+    for p in points:
+        row = {}
+        for k in keys:
+            text = value_text(p["values"][k])
+            if len(text) > SWEEP_VALUE_WIDTH:
+                if text not in seen[k]:
+                    seen[k].append(text)
+                text = f"[{seen[k].index(text) + 1}]"
+            row[k] = text
+        labels.append(row)
+    legend = [f"  {k} [{i + 1}] = {text}" for k in keys for i, text in enumerate(seen[k])]
+    return labels, legend

@@ -14,11 +14,19 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .sweep import sweep_value_labels
+
 DPI = 120
 
 
 def _label(values: dict) -> str:
     return "\n".join(f"{key.rsplit('.', 1)[-1]}={value}" for key, value in values.items())
+
+
+def _labels(points: list[dict]) -> list[str]:
+    """The x tick labels: the table's value texts (long ones as [k], as `tnet sweep` prints
+    them with their legend)."""
+    return [_label(row) for row in sweep_value_labels(points)[0]]
 
 
 def _yes_share(point: dict, verdict: str) -> float:
@@ -36,7 +44,8 @@ def plot_sweep(report: dict, figures: Sequence[str], path: Path) -> Path:
     verdicts = next((list(p["verdicts"]) for p in points if p["verdicts"]), [])
     panels = list(figures) + (["verdicts"] if verdicts else [])
     x = np.arange(len(points))
-    longest = max(len(line) for p in points for line in _label(p["values"]).splitlines())
+    labels = _labels(points)
+    longest = max(len(line) for label in labels for line in label.splitlines())
     per_point = max(1.1, 0.075 * longest)     # inches: a label's widest line fits its slot
     fig = Figure(figsize=(max(6.0, per_point * len(points) + 2.0), 2.4 * len(panels) + 0.8),
                  dpi=DPI)
@@ -60,7 +69,7 @@ def plot_sweep(report: dict, figures: Sequence[str], path: Path) -> Path:
             ax.set_ylabel(name, fontsize=8)
         ax.grid(True, alpha=0.3)
     axes[-1].set_xticks(x)
-    axes[-1].set_xticklabels([_label(p["values"]) for p in points], fontsize=7)
+    axes[-1].set_xticklabels(labels, fontsize=7)
     launches = report.get("launches_per_point", 1)
     fig.suptitle(f"{report['scenario']}: {len(points)} grid points x {launches} launch"
                  f"{'es' if launches > 1 else ''} (median, bar: min to max)", fontsize=9)
