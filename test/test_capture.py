@@ -268,3 +268,18 @@ def test_capture_cli_ensemble_writes_json_and_rejects_bad_options(tmp_path, caps
     assert main(["capture", "free", "--ensemble", "2", "--spread", "0.1", "--out",
                  str(tmp_path), "--quiet"]) == 2
     assert "--spread" in capsys.readouterr().err
+
+
+def test_capture_all_ends_with_the_scenarios_side_by_side(tmp_path, capsys):
+    from tethered_net_sim.cli import CAPTURE_SWEEP_FIGURES, main
+    from tethered_net_sim.scenario import CAPTURE_SCENARIOS
+
+    assert main(["capture", "all", "--duration", "0.2", "--quiet", "--no-plots", "--out",
+                 str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    start = out.index("side by side:")
+    head, rows = out[start + 1].split(), [line.split() for line in out[start + 2:]]
+    assert head == ["scenario", "first_contact", "closure", "slip_off", "containment",
+                    *CAPTURE_SWEEP_FIGURES]
+    assert [row[0] for row in rows] == list(CAPTURE_SCENARIOS)
+    assert all(row[1] == "no" and row[2] == "n/a" for row in rows)   # 0.2 s: no contact yet

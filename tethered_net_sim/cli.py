@@ -210,7 +210,26 @@ def cmd_capture(args: argparse.Namespace) -> int:
             print(f"  outputs in {run_dir}/")
     if args.json:
         print(json.dumps(summary, indent=2))
+    elif len(summary) > 1:
+        print(format_capture_comparison(list(summary.values())))
     return 0
+
+
+def format_capture_comparison(reports: list[dict]) -> str:
+    """The scenarios side by side (`tnet capture all`): each verdict and the sweep's key
+    figures, one row per scenario, so the control laws compare at a glance."""
+    verdicts = list(reports[0]["verdicts"])
+    head = ["scenario", *verdicts, *CAPTURE_SWEEP_FIGURES]
+    rows = [[r["scenario"],
+             *({True: "yes", False: "no", None: "n/a"}[r["verdicts"][v]["passed"]]
+               for v in verdicts),
+             *(_fmt(r["figures"].get(f)) for f in CAPTURE_SWEEP_FIGURES)] for r in reports]
+    widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(head)]
+    def line(cells: list[str]) -> str:
+        return "  " + "  ".join(c.ljust(w) if i == 0 else c.rjust(w)
+                                for i, (c, w) in enumerate(zip(cells, widths)))
+
+    return "\n".join(["side by side:", line(head), *(line(row) for row in rows)])
 
 
 def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
