@@ -13,6 +13,7 @@ from pathlib import Path
 from .errors import SimulationError
 from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, load_scenario,
                        parse_override)
+from .sweep import value_text
 from .target_model import TargetModelError
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")
@@ -34,14 +35,29 @@ TABLE_ROWS = [
 ]
 
 
-def _fmt(value: object) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        return f"{value:.3f}"
-    return str(value)
+_fmt = value_text          # one formatter for every table (sweep_plots' labels use it too)
+
+# a verdict's `passed`, as the tables say it
+YES_NO = {True: "yes", False: "no", None: "n/a"}
+
+
+def _columns(head: list[str], rows: list[list[str]], indent: str = "",
+             left_first: bool = False) -> list[str]:
+    """A table's lines: every column as wide as its widest cell, right-aligned (the first
+    left-aligned if asked)."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+
+    def line(cells: list[str]) -> str:
+        return indent + "  ".join(c.ljust(w) if left_first and i == 0 else c.rjust(w)
+                                  for i, (c, w) in enumerate(zip(cells, widths)))
+
+    return [line(head), *(line(r) for r in rows)]
+
+
+def _run_outcome(member: dict) -> str:
+    """How one run of an ensemble or sweep ended, for the progress lines."""
+    return (f"stopped: {member['stopped']}" if "stopped" in member
+            else f"{member['wall_time_s']:.1f} s")
 
 
 def format_table(results: list) -> str:
@@ -156,7 +172,7 @@ def format_capture(report: dict) -> str:
     lines = [f"{report['scenario']}: {report['duration_s']:g} s simulated in "
              f"{report['wall_time_s']:.1f} s wall"]
     for name, verdict in report["verdicts"].items():
-        mark = {True: "yes", False: "no", None: "n/a"}[verdict["passed"]]
+        mark = YES_NO[verdict["passed"]]
         lines.append(f"  {name:<14} {mark:<4} {verdict['evidence']}")
     lines.append("  key figures:")
     for key, value in report["figures"].items():
@@ -220,16 +236,9 @@ def format_capture_comparison(reports: list[dict]) -> str:
     figures, one row per scenario, so the control laws compare at a glance."""
     verdicts = list(reports[0]["verdicts"])
     head = ["scenario", *verdicts, *CAPTURE_SWEEP_FIGURES]
-    rows = [[r["scenario"],
-             *({True: "yes", False: "no", None: "n/a"}[r["verdicts"][v]["passed"]]
-               for v in verdicts),
+    rows = [[r["scenario"], *(YES_NO[r["verdicts"][v]["passed"]] for v in verdicts),
              *(_fmt(r["figures"].get(f)) for f in CAPTURE_SWEEP_FIGURES)] for r in reports]
-    widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(head)]
-    def line(cells: list[str]) -> str:
-        return "  " + "  ".join(c.ljust(w) if i == 0 else c.rjust(w)
-                                for i, (c, w) in enumerate(zip(cells, widths)))
-
-    return "\n".join(["side by side:", line(head), *(line(row) for row in rows)])
+    return "\n".join(["side by side:", *_columns(head, rows, indent="  ", left_first=True)])
 
 
 def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
@@ -246,10 +255,8 @@ def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
 
         def on_done(done: int, total: int, point, member: dict, name: str = scenario.name):
             if not args.quiet:
-                how = (f"stopped: {member['stopped']}" if "stopped" in member
-                       else f"{member['wall_time_s']:.1f} s")
                 print(f"{name}: launch {member['launch_change']:+g} done ({done}/{total}): "
-                      f"{how}", file=sys.stderr, flush=True)
+                      f"{_run_outcome(member)}", file=sys.stderr, flush=True)
 
         with _target_errors():
             if args.jobs > 1:
@@ -354,10 +361,7 @@ def format_sweep(report: dict, figures: tuple[str, ...]) -> str:
         if p["stopped"]:
             row[-1] += f"  [{len(p['stopped'])} stopped]"
         rows.append(row)
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
-    lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
-    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(lines + legend)
+    return "\n".join(_columns(head, rows) + legend)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -376,10 +380,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if args.quiet:
             return
         at = ", ".join(f"{k}={_fmt(v)}" for k, v in point.values.items())
-        how = (f"stopped: {member['stopped']}" if "stopped" in member
-               else f"{member['wall_time_s']:.1f} s")
-        print(f"sweep {done}/{total}: {at}, launch {member['launch_change']:+g}: {how}",
-              file=sys.stderr, flush=True)
+        print(f"sweep {done}/{total}: {at}, launch {member['launch_change']:+g}: "
+              f"{_run_outcome(member)}", file=sys.stderr, flush=True)
 
     with _target_errors():
         results = run_sweep(points, members, args.spread, jobs=args.jobs, on_done=on_done)

@@ -142,7 +142,7 @@ def sweep_report(points: Sequence[SweepPoint], results: Sequence[EnsembleResult]
 
 
 def value_text(value: object) -> str:
-    """A grid value as the table shows it (floats to 3 decimals, as `tnet`'s tables do)."""
+    """A value as `tnet`'s tables show it: floats to 3 decimals (nan as "nan"), None as "-"."""
     if value is None:
         return "-"
     if isinstance(value, float):
