@@ -106,7 +106,7 @@ def test_tnet_sweep_prints_a_row_per_point_and_saves_every_run(tmp_path, capsys)
     lines = out.splitlines()
     assert lines[0].startswith("pd: 2 grid points x 1 launch")
     assert "closure yes" in lines[1] and "first_contact_s" in lines[1]
-    assert lines[2].split()[0] == "0.300" and lines[3].split()[0] == "0.500"
+    assert lines[2].split()[0] == "0.3" and lines[3].split()[0] == "0.5"
     assert (tmp_path / "pd" / "sweep.png").stat().st_size > 10_000
     report = json.loads((tmp_path / "pd" / "sweep.json").read_text())
     assert [p["values"] for p in report["points"]] == [
@@ -226,5 +226,13 @@ def test_long_grid_values_show_as_numbered_labels_with_a_legend():
               for m in (0.3, 0.5)]
     labels, legend = sweep.sweep_value_labels(points)
     assert [row["lead_in"] for row in labels] == ["[1]", "[1]", "[2]", "[2]"]
-    assert [row["mu"] for row in labels] == ["0.300", "0.500", "0.300", "0.500"]
+    assert [row["mu"] for row in labels] == ["0.3", "0.5", "0.3", "0.5"]
     assert legend == [f"  lead_in [1] = {profile_a}", f"  lead_in [2] = {profile_b}"]
+
+
+def test_small_grid_values_are_shown_unrounded():
+    """A drag of 1e-4 and one of 3e-4 must not both show as 0.000 (the figures' format)."""
+    points = [{"values": {"drag": v}} for v in (0.0, 1e-4, 3e-4, 1e-3, None)]
+    labels, legend = sweep.sweep_value_labels(points)
+    assert [row["drag"] for row in labels] == ["0.0", "0.0001", "0.0003", "0.001", "-"]
+    assert legend == []

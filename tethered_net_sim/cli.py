@@ -13,7 +13,7 @@ from pathlib import Path
 from .errors import SimulationError
 from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, load_scenario,
                        parse_override)
-from .sweep import value_text
+from .sweep import grid_value_text, value_text
 from .target_model import TargetModelError
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")
@@ -379,7 +379,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     def on_done(done: int, total: int, point, member: dict) -> None:
         if args.quiet:
             return
-        at = ", ".join(f"{k}={_fmt(v)}" for k, v in point.values.items())
+        at = ", ".join(f"{k}={grid_value_text(v)}" for k, v in point.values.items())
         print(f"sweep {done}/{total}: {at}, launch {member['launch_change']:+g}: "
               f"{_run_outcome(member)}", file=sys.stderr, flush=True)
 

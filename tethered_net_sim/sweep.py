@@ -150,6 +150,12 @@ def value_text(value: object) -> str:
     return str(value)
 
 
+def grid_value_text(value: object) -> str:
+    """A grid axis' value as the user gave it: no rounding, so 1e-4 and 3e-4 stay apart (the
+    figures' 3 decimals would show both as 0.000)."""
+    return "-" if value is None else str(value)
+
+
 def sweep_value_labels(points: list[dict]) -> tuple[list[dict], list[str]]:
     """Each point's values as table text, and a legend for the long ones: a value whose text
     is longer than SWEEP_VALUE_WIDTH shows as [k], k its place among that axis' values."""
@@ -159,7 +165,7 @@ def sweep_value_labels(points: list[dict]) -> tuple[list[dict], list[str]]:
     for p in points:
         row = {}
         for k in keys:
-            text = value_text(p["values"][k])
+            text = grid_value_text(p["values"][k])
             if len(text) > SWEEP_VALUE_WIDTH:
                 if text not in seen[k]:
                     seen[k].append(text)
