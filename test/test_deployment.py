@@ -92,6 +92,41 @@ def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
         assert drum_j < launch_j, name
 
 
+def test_a_deployment_never_gains_energy_with_the_energy_safe_pay_out(thesis_runs):
+    """Nothing in the deployment adds energy: the net's and tethers' dampers and the snaps
+    taken as inelastic impacts only remove it, and the default pay-out starts each new
+    section at the chaser's velocity. So the mechanical energy (kinetic energy of every part
+    plus the net threads' strain energy, `Simulation.energy_j`) must start at the corner
+    masses' launch energy and never rise: the sum of all its rises between 0.05 s samples
+    stays under 0.1 % of the launch energy. (That allowance is for the one-iteration net
+    solve, whose strain-energy estimate returns up to 3 mJ in one step at a snap: measured
+    in `none` and `center` at every step; the shipped runs gain 0-1.3 mJ at 0.05 s.) A free
+    net (`none`) gets the same check."""
+    runs = dict(thesis_runs, none=run_deployment(load_scenario("none")))
+    for name, result in runs.items():
+        net = build_net(load_scenario(name))      # corner masses carry half a corner thread
+        launch_j = 0.5 * float((net.masses_kg * (net.velocities_m_s ** 2).sum(axis=1)).sum())
+        assert launch_j == pytest.approx(9.39, abs=0.01)
+        i = result.indices
+        assert i["energy_launch_j"] == pytest.approx(launch_j, rel=1e-9), name
+        assert i["energy_gained_j"] < 1e-3 * launch_j, name
+        assert i["energy_end_j"] < i["energy_launch_j"], name
+        parts = sum(result.series[f"energy_{p}_j"][-1] for p in
+                    ("corner_masses", "net", "tethers", "drum", "chaser", "net_elastic"))
+        assert parts == pytest.approx(i["energy_end_j"], rel=1e-12), name
+
+
+def test_the_tether_pay_out_rule_creates_energy():
+    """Why `winch.payout_velocity: tether` is not the default: a section paid out with the
+    tether's speed along it gets kinetic energy that no force gave it. Center gains 6.1 J on
+    the way and ends with 12.2 J, more than the 9.4 J it was launched with (README,
+    limitations: energy at the drum); the same check on the shipped rule passes (above)."""
+    result = run_deployment(load_scenario("center", {"winch.payout_velocity": "tether"}))
+    i = result.indices
+    assert i["energy_gained_j"] > 0.1 * i["energy_launch_j"]
+    assert i["energy_end_j"] > i["energy_launch_j"]
+
+
 @pytest.mark.parametrize("add_rounds, payout", [
     (8, "chaser"), (8, "tether"),
     pytest.param(2, "tether", marks=pytest.mark.xfail(

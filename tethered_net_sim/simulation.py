@@ -406,6 +406,39 @@ class Simulation:
         m[live] = 1.0 / self.w[live]
         return (m[:, None] * self.v).sum(axis=0) + self.rigid.linear_momentum_n_s()
 
+    def energy_j(self) -> dict[str, float]:
+        """Mechanical energy by part: where the corner masses' launch energy goes (README,
+        deployment). Kinetic energy of the corner masses, the net proper, the tether sections in
+        the chains, the drum and the chaser (translation); `net_opening` is the kinetic energy
+        of net and corner masses relative to their own centre of mass (what opens the net), and
+        `net_elastic` the strain energy T^2 / (2 k) of the net threads at the tension the last step
+        applied (their geometric stretch overstates it while a snap is not yet solved). The
+        target is not
+        counted. The tethers' strain energy, T^2 l / (2 EA), is under 1e-5 J at their tensions
+        and left out."""
+        m = np.zeros_like(self.w)
+        live = self.w > 0
+        m[live] = 1.0 / self.w[live]
+        ke = 0.5 * m * np.einsum("ij,ij->i", self.v, self.v)
+        net = self.net
+        n_net, n_all = net.n_net_nodes, net.n_particles
+        sections = np.concatenate([self.ch_pt[t, : self.ch_n[t]] for t in range(self.n_tethers)]
+                                  or [np.zeros(0, dtype=np.int64)])
+        sections = sections[sections >= self.first_tether_particle]
+        mass = m[:n_all]
+        v_com = (mass[:, None] * self.v[:n_all]).sum(axis=0) / mass.sum()
+        rel = self.v[:n_all] - v_com
+        v_chaser = self.rigid.velocity_m_s
+        return {
+            "corner_masses": float(ke[net.corner_mass_nodes].sum()),
+            "net": float(ke[:n_net].sum()),
+            "tethers": float(ke[sections].sum()),
+            "drum": float(0.5 * self.winch[K.W_INERTIA] * self.winch[K.W_OMEGA] ** 2),
+            "chaser": float(0.5 * self.scenario.chaser.mass_kg * float(v_chaser @ v_chaser)),
+            "net_opening": float(0.5 * (mass * np.einsum("ij,ij->i", rel, rel)).sum()),
+            "net_elastic": float((0.5 * self.nc_tension ** 2 / net.thread_stiffness_n_m).sum()),
+        }
+
     def close(self) -> None:
         self.rigid.close()
 
