@@ -45,6 +45,25 @@ def test_free_net_matches_small_step_explicit_reference(side_m):
     assert peak_ref > 0.8
 
 
+@pytest.mark.parametrize("side_m, substeps", [(22.0, 1), (8.0, 4)])
+def test_free_net_loses_energy_as_the_reference_does(side_m, substeps):
+    """The energy the free net loses is the threads' dampers' to take: a solve that lost more
+    at its snaps than the dampers do (a projection is an inelastic impact) would show here.
+    At every 0.05 s sample of 20 s the mechanical energy stays within 3 % of the launch
+    energy of the 20 us explicit reference's, while the net loses 35 % (22 m) or 23 % (8 m).
+    Measured 1.2 % on the thesis' 22 m net at the shipped 1 substep and 1.4 % on the 8 m net
+    at 4 substeps. The 8 m net at 1 substep parts by up to 8 %: at 4.3 s all its threads
+    snap taut at once, where the one-iteration solve's strain energy (from the tension it
+    applied) dips by 5 % for a sample, and in the rebound after (README, verification)."""
+    scenario = load_scenario("none", {"net.side_length_m": side_m,
+                                      "simulation.substeps": substeps})
+    ref = run_free_net_reference(scenario, dt_s=20e-6)
+    energy = run_deployment(scenario).series["energy_total_j"]
+    assert energy.shape == ref["energy_j"].shape
+    assert np.abs(energy - ref["energy_j"]).max() < 0.03 * ref["energy_j"][0]
+    assert ref["energy_j"][-1] < 0.8 * ref["energy_j"][0]     # there is a loss to compare
+
+
 @pytest.fixture(scope="module")
 def thesis_runs():
     return {name: run_deployment(load_scenario(name)) for name in ("center", "single", "double")}

@@ -32,7 +32,8 @@ def explicit_step_numpy(x, v, inv_m, nc_i, nc_j, nc_rest, nc_k, nc_c, dt):
 
 def run_free_net_reference(scenario: Scenario, dt_s: float = 20e-6,
                            sample_interval_s: float | None = None) -> dict[str, np.ndarray]:
-    """Free net (no tether, no chaser) integrated explicitly; series of area and distance."""
+    """Free net (no tether, no chaser) integrated explicitly; series of area, distance and
+    mechanical energy."""
     net = build_net(scenario)
     sample = sample_interval_s or scenario.simulation.output_interval_s
     per_sample = int(round(sample / dt_s))
@@ -46,7 +47,15 @@ def run_free_net_reference(scenario: Scenario, dt_s: float = 20e-6,
     n_net = net.n_net_nodes
     masses = net.masses_kg[:n_net]
     com0 = metrics.center_of_mass(x[:n_net], masses)
+    def energy_j() -> float:
+        """Kinetic energy plus the threads' strain energy k s^2 / 2 (exact for these springs)."""
+        d = x[nc_j] - x[nc_i]
+        stretch = np.maximum(np.sqrt(np.einsum("ij,ij->i", d, d)) - net.thread_rest_m, 0.0)
+        return float(0.5 * (net.masses_kg * np.einsum("ij,ij->i", v, v)).sum()
+                     + 0.5 * (net.thread_stiffness_n_m * stretch ** 2).sum())
+
     t, area, dist = [0.0], [metrics.mouth_area_ratio(x, net.perimeter_nodes, net.side_length_m)], [0.0]
+    energy = [energy_j()]
     for k in range(1, n_samples + 1):
         explicit_spring_step(x, v, inv_m, nc_i, nc_j, net.thread_rest_m,
                              net.thread_stiffness_n_m, net.thread_damping_n_s_m, force, dt_s,
@@ -54,4 +63,6 @@ def run_free_net_reference(scenario: Scenario, dt_s: float = 20e-6,
         t.append(k * per_sample * dt_s)
         area.append(metrics.mouth_area_ratio(x, net.perimeter_nodes, net.side_length_m))
         dist.append(float(np.linalg.norm(metrics.center_of_mass(x[:n_net], masses) - com0)))
-    return {"t_s": np.asarray(t), "area_ratio": np.asarray(area), "distance_m": np.asarray(dist)}
+        energy.append(energy_j())
+    return {"t_s": np.asarray(t), "area_ratio": np.asarray(area), "distance_m": np.asarray(dist),
+            "energy_j": np.asarray(energy)}
