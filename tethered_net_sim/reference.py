@@ -47,6 +47,7 @@ def run_free_net_reference(scenario: Scenario, dt_s: float = 20e-6,
     n_net = net.n_net_nodes
     masses = net.masses_kg[:n_net]
     com0 = metrics.center_of_mass(x[:n_net], masses)
+
     def energy_j() -> float:
         """Kinetic energy plus the threads' strain energy k s^2 / 2 (exact for these springs)."""
         d = x[nc_j] - x[nc_i]

@@ -408,14 +408,13 @@ class Simulation:
 
     def energy_j(self) -> dict[str, float]:
         """Mechanical energy by part: where the corner masses' launch energy goes (README,
-        deployment). Kinetic energy of the corner masses, the net proper, the tether sections in
-        the chains, the drum and the chaser (translation); `net_opening` is the kinetic energy
-        of net and corner masses relative to their own centre of mass (what opens the net), and
-        `net_elastic` the strain energy T^2 / (2 k) of the net threads at the tension the last step
-        applied (their geometric stretch overstates it while a snap is not yet solved). The
-        target is not
-        counted. The tethers' strain energy, T^2 l / (2 EA), is under 1e-5 J at their tensions
-        and left out."""
+        deployment). Kinetic energy of the corner masses, the net proper, the tether sections
+        in the chains, the drum and the chaser (translation); `net_opening` is the kinetic
+        energy of net and corner masses relative to their own centre of mass (what opens the
+        net), and `net_elastic` the strain energy T^2 / (2 k) of the net threads at the tension
+        the last step applied (their geometric stretch overstates it while a snap is not yet
+        solved). The target is not counted. The tethers' strain energy, T^2 l / (2 EA), is
+        under 1e-5 J at their tensions and left out. A driven drum's motor adds energy."""
         m = np.zeros_like(self.w)
         live = self.w > 0
         m[live] = 1.0 / self.w[live]
