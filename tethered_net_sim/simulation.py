@@ -415,10 +415,12 @@ class Simulation:
         the last step applied (their geometric stretch overstates it while a snap is not yet
         solved). The target is not counted. The tethers' strain energy, T^2 l / (2 EA), is
         under 1e-5 J at their tensions and left out. A driven drum's motor adds energy."""
-        m = np.zeros_like(self.w)
-        live = self.w > 0
-        m[live] = 1.0 / self.w[live]
-        ke = 0.5 * m * np.einsum("ij,ij->i", self.v, self.v)
+        used = int(self.pool_n[1])          # slots beyond it have never held a particle
+        w, v = self.w[:used], self.v[:used]
+        m = np.zeros_like(w)
+        live = w > 0
+        m[live] = 1.0 / w[live]
+        ke = 0.5 * m * np.einsum("ij,ij->i", v, v)
         net = self.net
         n_net, n_all = net.n_net_nodes, net.n_particles
         sections = np.concatenate([self.ch_pt[t, : self.ch_n[t]] for t in range(self.n_tethers)]
