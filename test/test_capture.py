@@ -111,6 +111,25 @@ def test_free_tether_capture_shows_the_impact(free_run):
     assert [snap.time_s for snap in r.snapshots] == [16.0, 21.0]
 
 
+def test_contact_with_the_target_only_takes_energy_away(free_run):
+    """The net strikes the free target at about 16 s and wraps round it, with Kelvin-Voigt
+    contact and Coulomb friction, while the frictionless free drum does no work. Contact
+    damping and friction dissipate and the compliant normal force gives back at most what it
+    stored, so the system's mechanical energy (every part's kinetic energy, the target's
+    included, and the threads' and tether's strain energy) must never rise: the sum of its
+    rises between 0.05 s samples stays under 0.1 % of the 9.39 J launch (measured: none at
+    all), over the contact as well, and the target does take some of it."""
+    s = free_run.series
+    energy, t = s["energy_total_j"], s["time_s"]
+    assert energy[0] == pytest.approx(9.39, abs=0.01)
+    assert np.clip(np.diff(energy), 0.0, None).sum() < 1e-3 * energy[0]
+    assert np.all(s["winch_work_j"] == 0.0)
+    assert free_run.figures()["energy_created_j"] < 1e-3 * energy[0]
+    contact = t >= free_run.first_contact_time_s
+    assert energy[contact][-1] < energy[contact][0]          # the contact phase is tested
+    assert np.abs(s["target_vz_m_s"][-1]) > 0.0
+
+
 def test_figures_read_the_mouth_where_the_net_meets_the_target_and_where_closure_starts(
         free_run):
     """The thesis chose d_target so that the net is about 60 % open at first contact; the

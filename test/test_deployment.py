@@ -13,6 +13,7 @@ from tethered_net_sim.deployment import run_deployment
 from tethered_net_sim.net_model import build_net
 from tethered_net_sim.reference import explicit_step_numpy, run_free_net_reference
 from tethered_net_sim.scenario import load_scenario
+from tethered_net_sim.simulation import ENERGY_PARTS
 
 
 def test_compiled_explicit_step_matches_plain_numpy():
@@ -128,10 +129,10 @@ def test_a_deployment_never_gains_energy_with_the_energy_safe_pay_out(thesis_run
         assert launch_j == pytest.approx(9.39, abs=0.01)
         i = result.indices
         assert i["energy_launch_j"] == pytest.approx(launch_j, rel=1e-9), name
-        assert i["energy_gained_j"] < 1e-3 * launch_j, name
+        assert i["energy_created_j"] < 1e-3 * launch_j, name
+        assert i["winch_work_j"] == 0.0, name
         assert i["energy_end_j"] < i["energy_launch_j"], name
-        parts = sum(result.series[f"energy_{p}_j"][-1] for p in
-                    ("corner_masses", "net", "tethers", "drum", "chaser", "net_elastic"))
+        parts = sum(result.series[f"energy_{p}_j"][-1] for p in ENERGY_PARTS)
         assert parts == pytest.approx(i["energy_end_j"], rel=1e-12), name
 
 
@@ -142,7 +143,7 @@ def test_the_tether_pay_out_rule_creates_energy():
     limitations: energy at the drum); the same check on the shipped rule passes (above)."""
     result = run_deployment(load_scenario("center", {"winch.payout_velocity": "tether"}))
     i = result.indices
-    assert i["energy_gained_j"] > 0.1 * i["energy_launch_j"]
+    assert i["energy_created_j"] > 0.1 * i["energy_launch_j"]
     assert i["energy_end_j"] > i["energy_launch_j"]
 
 

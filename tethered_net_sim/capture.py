@@ -21,7 +21,7 @@ from .capture_criteria import (CaptureVerdicts, enclosure_fraction, evaluate_cap
                                far_side_heights_m, net_triangles)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
-from .simulation import Simulation
+from .simulation import ENERGY_PARTS, Simulation, energy_created_j
 from .target_model import TargetGeometry
 from .tether_model import transverse_stability_limit_n
 
@@ -107,6 +107,12 @@ class CaptureResult:
             # what the steps cost: 1 to simulation.substeps under the tension rule
             "substeps_mean": (sum(n * c for n, c in enumerate(self.substep_counts))
                               / sum(self.substep_counts)) if sum(self.substep_counts) else None,
+            # the energy balance (README: capture convergence): E(t) - E(0) = W(t) - D(t)
+            # with the winch's work W and a dissipated D that can only grow; the sum of D's
+            # falls between samples is energy the solver made, 0 in a sound run
+            "winch_work_j": float(s["winch_work_j"][-1]),
+            "energy_end_j": float(s["energy_total_j"][-1]),
+            "energy_created_j": energy_created_j(s["energy_total_j"], s["winch_work_j"]),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -210,6 +216,10 @@ class _Sampler:
         for k, axis in enumerate("xyz"):
             self.add(f"target_{axis}_m", tgt[k])
             self.add(f"target_v{axis}_m_s", tvel[k])
+        # the energy budget: what the system holds, and what the winch has put in
+        energy = sim.energy_j()
+        self.add("energy_total_j", sum(energy[p] for p in ENERGY_PARTS))
+        self.add("winch_work_j", sim.winch_work_j)
 
     def prepare(self) -> None:
         """Compute now what the next sample will need of the state alone (the enclosure test,

@@ -11,13 +11,10 @@ import numpy as np
 
 from . import metrics
 from .scenario import Scenario
-from .simulation import Simulation
+from .simulation import ENERGY_PARTS, Simulation, energy_created_j
 
 # Fig 3.3: points on the first half of the perimeter, as fractions of the whole perimeter
 PERIMETER_POINTS = {"A": 0.0, "B": 0.1, "C": 0.2, "D": 0.3, "E": 0.4}
-# the parts of Simulation.energy_j that add up to the system's mechanical energy
-# (net_opening is a share of corner_masses + net, not a part of its own)
-ENERGY_PARTS = ("corner_masses", "net", "tethers", "drum", "chaser", "net_elastic")
 
 
 @dataclass
@@ -89,6 +86,7 @@ class _Recorder:
         for part, value in energy.items():
             self._add(f"energy_{part}_j", value)
         self._add("energy_total_j", sum(energy[p] for p in ENERGY_PARTS))
+        self._add("winch_work_j", sim.winch_work_j)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.rows.items()}
@@ -125,12 +123,14 @@ def deployment_indices(scenario: Scenario, series: dict[str, np.ndarray],
         "mass_ratio_cm_total": cm_total / (sim.net.net_proper_mass_kg + cm_total
                                            + perimeter_tether_mass_kg(sim)),
     }
-    # mechanical energy: the launch's, the end's, and all it gained on the way (sum of the
-    # rises between samples; the solve and the energy-safe pay-out only take energy away)
+    # mechanical energy: the launch's, the end's, what the winch did (0 for a frictionless
+    # free drum) and what appeared from nowhere (the solve and the energy-safe pay-out only
+    # take energy away: README, verification)
     energy = series["energy_total_j"]
     out["energy_launch_j"] = float(energy[0])
     out["energy_end_j"] = float(energy[-1])
-    out["energy_gained_j"] = float(np.clip(np.diff(energy), 0.0, None).sum())
+    out["winch_work_j"] = float(series["winch_work_j"][-1])
+    out["energy_created_j"] = energy_created_j(energy, series["winch_work_j"])
     for k in range(sim.n_tethers):
         out[f"tether{k}_final_length_m"] = float(series[f"tether{k}_length_m"][-1])
         out[f"tether{k}_max_tension_n"] = float(np.max(series[f"tether{k}_max_tension_n"]))

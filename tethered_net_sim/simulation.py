@@ -43,6 +43,19 @@ class WinchReading:
     saturated_fraction: float
 
 
+# the parts of Simulation.energy_j that add up to the system's mechanical energy
+# (net_opening is a share of corner_masses + net, not a part of its own)
+ENERGY_PARTS = ("corner_masses", "net", "tethers", "drum", "chaser", "target", "net_elastic",
+                "tethers_elastic", "contact_elastic")
+
+
+def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray) -> float:
+    """Energy that appeared from nowhere: the sum of the falls, between samples, of the
+    dissipated energy D = W - (E - E(0)) (winch work W, mechanical energy E)."""
+    dissipated = np.asarray(winch_work_j) - (np.asarray(energy_j) - energy_j[0])
+    return float(np.clip(-np.diff(dissipated), 0.0, None).sum())
+
+
 class Simulation:
     """One tethered-net system, stepped at a fixed time step; deterministic."""
 
@@ -59,6 +72,7 @@ class Simulation:
             tension_fraction=sim.substep_tension_fraction)
         # steps taken at each substep count (index: count)
         self.substep_counts = np.zeros(sim.substeps + 1, dtype=np.int64)
+        self.winch_work_j = 0.0             # work the winch has done on the system so far
         self.net: NetModel = build_net(scenario)
         try:
             self.routes = tether_routes(scenario.configuration, self.net,
@@ -278,6 +292,7 @@ class Simulation:
         self.anchor_pos[:] = pos
         self.anchor_vel[:] = vel
         v_before = rigid._lin
+        omega_before = self.winch[K.W_OMEGA]
         status = K.xpbd_step(
             self.x, self.v, self.w, self.x0,
             self.nc_i, self.nc_j, self.nc_rest, self.nc_alpha_t, self.nc_gamma,
@@ -296,6 +311,10 @@ class Simulation:
                 "on average over the run, the budget that sizes the pool (a free drum that "
                 "runs away does this: README, known limitations; so does running a "
                 "Simulation() for longer than the duration it was made for)")
+        # work of the winch's motor or bearing on drum and tethers: the step's torque times
+        # the drum's mean rate (torque and rate are both positive reeling in)
+        self.winch_work_j += (self.winch[K.W_TORQUE_OUT] * 0.5
+                              * (omega_before + self.winch[K.W_OMEGA]) * self.dt_s)
         inv_dt = 1.0 / self.dt_s
         # the tethers' impulses summed in plain floats (a numpy reduction costs more than the
         # arithmetic; row by row, as numpy sums along axis 0, so the sum is the same)
@@ -409,12 +428,13 @@ class Simulation:
     def energy_j(self) -> dict[str, float]:
         """Mechanical energy by part: where the corner masses' launch energy goes (README,
         deployment). Kinetic energy of the corner masses, the net proper, the tether sections
-        in the chains, the drum and the chaser (translation); `net_opening` is the kinetic
-        energy of net and corner masses relative to their own centre of mass (what opens the
-        net), and `net_elastic` the strain energy T^2 / (2 k) of the net threads at the tension
-        the last step applied (their geometric stretch overstates it while a snap is not yet
-        solved). The target is not counted. The tethers' strain energy, T^2 l / (2 EA), is
-        under 1e-5 J at their tensions and left out. A driven drum's motor adds energy."""
+        in the chains, the drum, the chaser (translation) and the target (translation and
+        rotation; 0 without one), and the strain energy F^2 / (2 k) of the net threads, the
+        tether spans and the contacts with the target at the force the last step applied (the
+        geometric stretch overstates it while a snap is not yet solved). `net_opening` is the kinetic energy of net and
+        corner masses relative to their own centre of mass, what opens the net: a share of
+        theirs, not a part of its own. Energy comes in only through the winch
+        (`winch_work_j`); a held chaser's kinetic energy goes when it is fixed."""
         used = int(self.pool_n[1])          # slots beyond it have never held a particle
         w, v = self.w[:used], self.v[:used]
         m = np.zeros_like(w)
@@ -430,15 +450,46 @@ class Simulation:
         v_com = (mass[:, None] * self.v[:n_all]).sum(axis=0) / mass.sum()
         rel = self.v[:n_all] - v_com
         v_chaser = self.rigid.velocity_m_s
+        rigid = self.rigid
+        target_j = 0.0
+        if rigid.target_geometry is not None:
+            v_t = rigid.target_velocity_m_s
+            target_j = 0.5 * (rigid.target_geometry.mass_kg * float(v_t @ v_t)
+                              + float(rigid.target_angular_velocity_rad_s
+                                      @ rigid.target_angular_momentum_n_m_s()))
         return {
             "corner_masses": float(ke[net.corner_mass_nodes].sum()),
             "net": float(ke[:n_net].sum()),
             "tethers": float(ke[sections].sum()),
             "drum": float(0.5 * self.winch[K.W_INERTIA] * self.winch[K.W_OMEGA] ** 2),
             "chaser": float(0.5 * self.scenario.chaser.mass_kg * float(v_chaser @ v_chaser)),
+            "target": float(target_j),
             "net_opening": float(0.5 * (mass * np.einsum("ij,ij->i", rel, rel)).sum()),
             "net_elastic": float((0.5 * self.nc_tension ** 2 / net.thread_stiffness_n_m).sum()),
+            "tethers_elastic": self._tether_strain_energy_j(),
+            "contact_elastic": self._contact_strain_energy_j(),
         }
+
+    def _contact_strain_energy_j(self) -> float:
+        """F^2 / (2 k) of each contact with the target, F its last substep's normal force
+        (the damper's share included, which is zero where a bounce turns)."""
+        if self.target_geometry is None:
+            return 0.0
+        inv_h2 = (self.n_substeps / self.dt_s) ** 2
+        lam = np.concatenate([self.ct_lam[self.ct_lam > 0.0], self.span_lam[self.span_lam > 0.0]])
+        return float(((lam * inv_h2) ** 2).sum() / (2.0 * self.contact[K.K_STIFFNESS]))
+
+    def _tether_strain_energy_j(self) -> float:
+        ea = self.cable[K.C_EA]
+        total = 0.0
+        for t in range(self.n_tethers):
+            n = int(self.ch_n[t])
+            tension = self.ent_tension[t, : n - 1]
+            if not tension.any():
+                continue
+            d = np.diff(self.x[self.ch_pt[t, :n]], axis=0)
+            total += float((tension ** 2 * np.sqrt(np.einsum("ij,ij->i", d, d))).sum()) / (2 * ea)
+        return total
 
     def close(self) -> None:
         self.rigid.close()
