@@ -300,8 +300,9 @@ def format_ensemble(report: dict) -> str:
     return "\n".join(lines)
 
 
+# energy_created_j: how far to trust the run's forces (README: capture convergence)
 CAPTURE_SWEEP_FIGURES = ("first_contact_s", "chaser_dz_m", "tether_tension_peak_n",
-                         "winch_torque_peak_n_m", "tether_length_end_m")
+                         "winch_torque_peak_n_m", "tether_length_end_m", "energy_created_j")
 DEPLOYMENT_SWEEP_FIGURES = ("peak_area_ratio", "distance_at_end_m", "tether0_final_length_m")
 
 
