@@ -431,10 +431,10 @@ class Simulation:
         in the chains, the drum, the chaser (translation) and the target (translation and
         rotation; 0 without one), and the strain energy F^2 / (2 k) of the net threads, the
         tether spans and the contacts with the target at the force the last step applied (the
-        geometric stretch overstates it while a snap is not yet solved). `net_opening` is the kinetic energy of net and
-        corner masses relative to their own centre of mass, what opens the net: a share of
-        theirs, not a part of its own. Energy comes in only through the winch
-        (`winch_work_j`); a held chaser's kinetic energy goes when it is fixed."""
+        geometric stretch overstates it while a snap is not yet solved). `net_opening` is the
+        kinetic energy of net and corner masses relative to their own centre of mass, what
+        opens the net: a share of theirs, not a part of its own. Energy comes in only through
+        the winch (`winch_work_j`); a held chaser's kinetic energy goes when it is fixed."""
         used = int(self.pool_n[1])          # slots beyond it have never held a particle
         w, v = self.w[:used], self.v[:used]
         m = np.zeros_like(w)
@@ -449,8 +449,8 @@ class Simulation:
         mass = m[:n_all]
         v_com = (mass[:, None] * self.v[:n_all]).sum(axis=0) / mass.sum()
         rel = self.v[:n_all] - v_com
-        v_chaser = self.rigid.velocity_m_s
         rigid = self.rigid
+        v_chaser = rigid.velocity_m_s
         target_j = 0.0
         if rigid.target_geometry is not None:
             v_t = rigid.target_velocity_m_s
@@ -476,10 +476,13 @@ class Simulation:
         if self.target_geometry is None:
             return 0.0
         inv_h2 = (self.n_substeps / self.dt_s) ** 2
-        lam = np.concatenate([self.ct_lam[self.ct_lam > 0.0], self.span_lam[self.span_lam > 0.0]])
+        used = int(self.pool_n[1])
+        lam = np.concatenate([self.ct_lam[:used][self.ct_lam[:used] > 0.0],
+                              self.span_lam[self.span_lam > 0.0]])
         return float(((lam * inv_h2) ** 2).sum() / (2.0 * self.contact[K.K_STIFFNESS]))
 
     def _tether_strain_energy_j(self) -> float:
+        """T^2 l / (2 EA) over the tether spans, T their group's tension in the last step."""
         ea = self.cable[K.C_EA]
         total = 0.0
         for t in range(self.n_tethers):
