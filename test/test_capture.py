@@ -116,7 +116,7 @@ def test_contact_with_the_target_only_takes_energy_away(free_run):
     contact and Coulomb friction, while the frictionless free drum does no work. Contact
     damping and friction dissipate and the compliant normal force gives back at most what it
     stored, so the system's mechanical energy (every part's kinetic energy, the target's
-    included, and the threads' and tether's strain energy) must never rise: the sum of its
+    included, and the strain energy of threads, tether spans and contacts) must never rise: the sum of its
     rises between 0.05 s samples stays under 0.1 % of the 9.39 J launch (measured: none at
     all), over the contact as well, and the target does take some of it."""
     s = free_run.series

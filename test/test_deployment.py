@@ -115,10 +115,11 @@ def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
 def test_a_deployment_never_gains_energy_with_the_energy_safe_pay_out(thesis_runs):
     """Nothing in the deployment adds energy: the net's and tethers' dampers and the snaps
     taken as inelastic impacts only remove it, and the default pay-out starts each new
-    section at the chaser's velocity. So the mechanical energy (kinetic energy of every part
-    plus the net threads' strain energy, `Simulation.energy_j`) must start at the corner
-    masses' launch energy and never rise: the sum of all its rises between 0.05 s samples
-    stays under 0.1 % of the launch energy. (That allowance is for the one-iteration net
+    section at the chaser's velocity, and the free drum does no work. So the mechanical energy
+    (kinetic energy of every part plus the threads' and tether spans' strain energy,
+    `Simulation.energy_j`) must start at the corner masses' launch energy and never rise:
+    the sum of all its rises between 0.05 s samples (`energy_created_j`, the winch's work
+    being 0) stays under 0.1 % of the launch energy. (That allowance is for the one-iteration net
     solve, whose strain-energy estimate returns up to 3 mJ in one step at a snap: measured
     in `none` and `center` at every step; the shipped runs gain 0-1.3 mJ at 0.05 s.) A free
     net (`none`) gets the same check."""
