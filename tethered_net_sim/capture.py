@@ -21,7 +21,7 @@ from .capture_criteria import (CaptureVerdicts, enclosure_fraction, evaluate_cap
                                far_side_heights_m, net_triangles)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
-from .simulation import ENERGY_PARTS, Simulation, energy_created_j
+from .simulation import Simulation, energy_created_j
 from .target_model import TargetGeometry
 from .tether_model import transverse_stability_limit_n
 
@@ -217,8 +217,7 @@ class _Sampler:
             self.add(f"target_{axis}_m", tgt[k])
             self.add(f"target_v{axis}_m_s", tvel[k])
         # the energy budget: what the system holds, and what the winch has put in
-        energy = sim.energy_j()
-        self.add("energy_total_j", sum(energy[p] for p in ENERGY_PARTS))
+        self.add("energy_total_j", sim.energy_j()["total"])
         self.add("winch_work_j", sim.winch_work_j)
 
     def prepare(self) -> None:

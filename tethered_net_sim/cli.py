@@ -369,7 +369,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import grid_points, is_capture, run_sweep, sweep_report
 
     vary = [parse_vary(text) for text in args.vary]
-    points = grid_points(args.scenario, vary, _overrides(args))
+    fixed = _overrides(args)
+    points = grid_points(args.scenario, vary, fixed)
     capture = is_capture(points[0].scenario)
     if capture:
         _warn_tether_stability([p.scenario for p in points])
@@ -387,7 +388,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with _target_errors():
         results = run_sweep(points, members, args.spread, jobs=args.jobs, on_done=on_done)
     report = {"scenario": points[0].scenario.name, "varied": [k for k, _ in vary],
-              "fixed": _overrides(args), "launches_per_point": members,
+              "fixed": fixed, "launches_per_point": members,
               "spread": args.spread, **sweep_report(points, results)}
     run_dir = Path(args.out) / points[0].scenario.name
     run_dir.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import metrics
 from .scenario import Scenario
-from .simulation import ENERGY_PARTS, Simulation, energy_created_j
+from .simulation import Simulation, energy_created_j
 
 # Fig 3.3: points on the first half of the perimeter, as fractions of the whole perimeter
 PERIMETER_POINTS = {"A": 0.0, "B": 0.1, "C": 0.2, "D": 0.3, "E": 0.4}
@@ -82,10 +82,8 @@ class _Recorder:
             self._add(f"tether{t}_max_tension_n", tmax[t])
         for label, node in self.points.items():
             self._add(f"perimeter_tension_{label}_n", sim.tension_at_ring_n(0, node))
-        energy = sim.energy_j()
-        for part, value in energy.items():
+        for part, value in sim.energy_j().items():     # energy_total_j among them
             self._add(f"energy_{part}_j", value)
-        self._add("energy_total_j", sum(energy[p] for p in ENERGY_PARTS))
         self._add("winch_work_j", sim.winch_work_j)
 
     def arrays(self) -> dict[str, np.ndarray]:

@@ -433,8 +433,9 @@ class Simulation:
         tether spans and the contacts with the target at the force the last step applied (the
         geometric stretch overstates it while a snap is not yet solved). `net_opening` is the
         kinetic energy of net and corner masses relative to their own centre of mass, what
-        opens the net: a share of theirs, not a part of its own. Energy comes in only through
-        the winch (`winch_work_j`); a held chaser's kinetic energy goes when it is fixed."""
+        opens the net: a share of theirs, not a part of its own. `total` is the sum of the
+        `ENERGY_PARTS`. Energy comes in only through the winch (`winch_work_j`); a held
+        chaser's kinetic energy goes when it is fixed."""
         used = int(self.pool_n[1])          # slots beyond it have never held a particle
         w, v = self.w[:used], self.v[:used]
         m = np.zeros_like(w)
@@ -457,7 +458,7 @@ class Simulation:
             target_j = 0.5 * (rigid.target_geometry.mass_kg * float(v_t @ v_t)
                               + float(rigid.target_angular_velocity_rad_s
                                       @ rigid.target_angular_momentum_n_m_s()))
-        return {
+        parts = {
             "corner_masses": float(ke[net.corner_mass_nodes].sum()),
             "net": float(ke[:n_net].sum()),
             "tethers": float(ke[sections].sum()),
@@ -469,6 +470,8 @@ class Simulation:
             "tethers_elastic": self._tether_strain_energy_j(),
             "contact_elastic": self._contact_strain_energy_j(),
         }
+        parts["total"] = sum(parts[p] for p in ENERGY_PARTS)
+        return parts
 
     def _contact_strain_energy_j(self) -> float:
         """F^2 / (2 k) of each contact with the target, F its last substep's normal force
