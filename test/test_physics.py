@@ -6,7 +6,7 @@ import pytest
 
 from tethered_net_sim import kernels as K
 from tethered_net_sim.scenario import load_scenario
-from tethered_net_sim.simulation import Simulation
+from tethered_net_sim.simulation import Simulation, energy_created_j
 
 
 def _sim(name: str, **overrides) -> Simulation:
@@ -160,6 +160,72 @@ def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, 
     geometric = np.linalg.norm(np.diff(bench.x[bench.ch_pt[0, :n - 1]], axis=0), axis=1).sum()
     assert geometric - bench.sp_rest[0, :n - 2].sum() < 1e-4
     assert max(odd[100:]) < 0.2
+
+
+@pytest.mark.parametrize("compressed_m", [0.006, 0.02, 0.05])
+def test_a_stretched_span_next_to_a_pushing_one_takes_tension(compressed_m):
+    """A chain of four 0.1 m spans at rest, its first tether particle 4.6 mm beyond its rest
+    length from weight A (span 0 stretched) and the next span compressed by ``compressed_m``;
+    spans 1-3 were taut at the end of the last step (the re-activating solve's first guess).
+    Solved together, span 1's push carries over to span 0, and both come out pushing. Taken out
+    together, span 0 must still be tested on its own: it is stretched, so it pulls back to its
+    rest length, to within the 3 um that XPBD's damping term leaves of one projection
+    (c gamma / (1 + gamma), gamma = 6.5e-4; allow 1e-5 m). The solve once left it out with
+    no run next to it to re-solve, so it stayed 4.6 mm long with no tension; in the captures
+    that let a particle rattle between two spans, and a step with more substeps then turned
+    the left-over stretch into speed (README: Model, the tension-only solve)."""
+    from _chain_bench import FIRST_PARTICLE, ChainBench
+    from _tether_bench import WEIGHT_A, WEIGHT_B
+
+    bench = ChainBench(0.0, shape=lambda i: 0.0, sections=4, implicit_turn=False)
+    x_m = [0.0, 0.1046, 0.2046 - compressed_m, 0.3046 - compressed_m, 0.4046 - compressed_m]
+    slots = [WEIGHT_A, FIRST_PARTICLE, FIRST_PARTICLE + 1, FIRST_PARTICLE + 2, WEIGHT_B]
+    for slot, x in zip(slots, x_m):
+        bench.x[slot] = (x, 0.0, 0.0)
+    bench.x0[:] = bench.x
+    n = bench.ch_n[0]
+    bench.ent_tension[0, 1:n - 2] = 1.0
+    bench.step()
+    spans_m = np.linalg.norm(np.diff(bench.x[bench.ch_pt[0, :n - 1]], axis=0), axis=1)
+    assert spans_m[0] == pytest.approx(0.1, abs=1e-5)
+    assert bench.ent_tension[0, 0] > 0.0
+    assert spans_m[1] < 0.1                     # the compressed span stays slack
+
+
+class _AlternatingCount:
+    """A substep rule that takes 1 and 2 substeps on alternate steps."""
+    adaptive = True
+    max_substeps = 2
+
+    def __init__(self):
+        self.steps = 0
+
+    def substeps_for(self, _peak_tension_n):
+        self.steps += 1
+        return 1 if self.steps % 2 else 2
+
+
+def test_alternating_substep_counts_make_no_energy():
+    """The double deployment with the capture tether (0.19 g per 0.1 m section), 15 s, its
+    substep count alternating between 1 and 2 from one step to the next. Neither count alone
+    makes energy, and together they must not either: the tension-only solve's left-over
+    stretch, corrected a step later in a substep half as long, turned into twice the speed and
+    made 0.42 J by 15 s before the repair of the test above (the tension rule of the captures
+    changes the count between steps)."""
+    scenario = load_scenario("double", {"simulation.duration_s": 15.0,
+                                        "simulation.substeps": 2,
+                                        "tether.density_kg_m3": 149.8,
+                                        "tether.section_length_m": 0.1})
+    sim = Simulation(scenario, 15.0)
+    sim.substep_rule = _AlternatingCount()
+    energy_j, work_j = [], []
+    for k in range(15_000):
+        sim.step()
+        if k % 50 == 0:
+            energy_j.append(sim.energy_j()["total"])
+            work_j.append(sim.winch_work_j)
+    assert sim.substep_counts[1] == sim.substep_counts[2] == 7_500
+    assert energy_created_j(np.array(energy_j), np.array(work_j)) < 1e-3 * energy_j[0]
 
 
 def test_a_resumed_forward_sweep_gives_the_fresh_solve_to_the_bit():

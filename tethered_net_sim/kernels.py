@@ -325,6 +325,13 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
             for k in range(n_dirty):
                 r = g_dirty[k]
                 for q in range(r - 1, r + 2):
+                    if q == r and g_scale[r] == 0.0:
+                        # a group just taken out is tested again even when no run next to
+                        # it is left to solve: taken out with its neighbours (a pushing
+                        # neighbour's solution made it push too), it may be stretched on
+                        # its own, and then it must take tension (README: convergence)
+                        n_seen = _add_seen(g_seen_lo, g_seen_hi, n_seen, r, r, m)
+                        continue
                     if q < 0 or q >= m or q <= last_end or g_scale[q] == 0.0:
                         continue
                     a = q
