@@ -218,8 +218,8 @@ def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule):
     counts = r.substep_counts
     assert sum(counts) == 70_000
     if rule == "tension" and substeps == 2:
-        # both counts in use: 1 before the tension rises (62,000 steps as shipped), 2 while
-        # it is high (8,000)
+        # both counts in use: 1 before the tension rises (58,000 steps as shipped), 2 while
+        # it is high (12,000)
         assert counts[1] > 1_000 and counts[2] > 1_000
         assert 1.0 < r.figures()["substeps_mean"] < 2.0
     elif substeps == 2:
