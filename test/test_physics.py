@@ -192,6 +192,23 @@ def test_a_stretched_span_next_to_a_pushing_one_takes_tension(compressed_m):
     assert spans_m[1] < 0.1                     # the compressed span stays slack
 
 
+def test_energy_created_counts_falls_of_the_dissipated_energy():
+    """D = W - (E - E0) may only grow. E jitters by +-1 mJ from sample to sample about a
+    steady 10 mW of dissipation (0.5 mJ a 0.05 s sample): D then falls by 1.5 mJ on every
+    other sample, and sampling every 20th (1 s) leaves that out. A real 2 J jump of E with no
+    work done shows at either sampling (less the 10 mJ dissipated over the coarse interval)."""
+    t = np.arange(200) * 0.05
+    work = 2.0 * t
+    jitter = 1e-3 * (-1.0) ** np.arange(len(t))
+    energy = 1.0 + 1.99 * t + jitter
+    rising_jitter = int((np.diff(jitter) > 0).sum())          # 99 of the 199 intervals
+    assert energy_created_j(energy, work) == pytest.approx(rising_jitter * 1.5e-3)
+    assert energy_created_j(energy, work, every=20) == 0.0
+    jumped = energy + np.where(t >= 5.0, 2.0, 0.0)
+    assert energy_created_j(jumped, work, every=20) == pytest.approx(2.0 - 0.01)
+    assert energy_created_j(jumped, work) == pytest.approx(2.0 + rising_jitter * 1.5e-3)
+
+
 class _AlternatingCount:
     """A substep rule that takes 1 and 2 substeps on alternate steps."""
     adaptive = True

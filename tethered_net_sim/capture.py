@@ -113,6 +113,10 @@ class CaptureResult:
             "winch_work_j": float(s["winch_work_j"][-1]),
             "energy_end_j": float(s["energy_total_j"][-1]),
             "energy_created_j": energy_created_j(s["energy_total_j"], s["winch_work_j"]),
+            # the same from samples 1 s apart: without the strain energy's jitter
+            "energy_created_1s_j": energy_created_j(
+                s["energy_total_j"], s["winch_work_j"],
+                every=max(1, round(1.0 / self.scenario.simulation.output_interval_s))),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),

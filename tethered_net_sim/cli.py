@@ -302,7 +302,8 @@ def format_ensemble(report: dict) -> str:
 
 # energy_created_j: how far to trust the run's forces (README: capture convergence)
 CAPTURE_SWEEP_FIGURES = ("first_contact_s", "chaser_dz_m", "tether_tension_peak_n",
-                         "winch_torque_peak_n_m", "tether_length_end_m", "energy_created_j")
+                         "winch_torque_peak_n_m", "tether_length_end_m", "energy_created_j",
+                         "energy_created_1s_j")
 DEPLOYMENT_SWEEP_FIGURES = ("peak_area_ratio", "distance_at_end_m", "tether0_final_length_m")
 
 

@@ -49,10 +49,14 @@ ENERGY_PARTS = ("corner_masses", "net", "tethers", "drum", "chaser", "target", "
                 "tethers_elastic", "contact_elastic")
 
 
-def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray) -> float:
-    """Energy that appeared from nowhere: the sum of the falls, between samples, of the
-    dissipated energy D = W - (E - E(0)) (winch work W, mechanical energy E)."""
-    dissipated = np.asarray(winch_work_j) - (np.asarray(energy_j) - energy_j[0])
+def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray, every: int = 1) -> float:
+    """Energy that appeared from nowhere: the sum of the falls, between samples (every
+    ``every``-th one), of the dissipated energy D = W - (E - E(0)) (winch work W, mechanical
+    energy E). The sum also takes in the jitter of E's strain energy (from step-averaged
+    tensions) as falls: coarser samples (``every`` > 1) leave out that jitter, and any energy
+    made and lost again between two of them (README: capture convergence)."""
+    energy = np.asarray(energy_j)[::every]
+    dissipated = np.asarray(winch_work_j)[::every] - (energy - energy[0])
     return float(np.clip(-np.diff(dissipated), 0.0, None).sum())
 
 
