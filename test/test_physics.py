@@ -171,9 +171,10 @@ def test_a_stretched_span_next_to_a_pushing_one_takes_tension(compressed_m):
     together, span 0 must still be tested on its own: it is stretched, so it pulls back to its
     rest length, to within the 3 um that XPBD's damping term leaves of one projection
     (c gamma / (1 + gamma), gamma = 6.5e-4; allow 1e-5 m). The solve once left it out with
-    no run next to it to re-solve, so it stayed 4.6 mm long with no tension; in the captures
-    that let a particle rattle between two spans, and a step with more substeps then turned
-    the left-over stretch into speed (README: Model, the tension-only solve)."""
+    no run next to it to re-solve, so it stayed 4.6 mm long with no tension; in the double
+    deployment with the capture tether that let a particle rattle between two spans, and a
+    step with more substeps then turned the left-over stretch into speed (README: Model, the
+    tension-only solve)."""
     from _chain_bench import FIRST_PARTICLE, ChainBench
     from _tether_bench import WEIGHT_A, WEIGHT_B
 

@@ -116,7 +116,7 @@ class CaptureResult:
             # the same from samples 1 s apart: without the strain energy's jitter
             "energy_created_1s_j": energy_created_j(
                 s["energy_total_j"], s["winch_work_j"],
-                every=max(1, round(1.0 / self.scenario.simulation.output_interval_s))),
+                every=self.scenario.simulation.samples_per_second),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -161,7 +161,7 @@ class _Sampler:
         m = sim.net.masses_kg[: sim.net.n_net_nodes]
         self.net_weights = m / m.sum()          # centre of mass of the net proper
         # the enclosure test costs ~10 ms: once a second of simulated time
-        self.enclosure_every = max(1, round(1.0 / sim.scenario.simulation.output_interval_s))
+        self.enclosure_every = sim.scenario.simulation.samples_per_second
         self.n_samples = 0
         self._cover_ahead: tuple[int, float] | None = None
         self.columns: dict[str, list[float]] = {}

@@ -435,6 +435,12 @@ class SimulationParams(_Validated):
         return self.time_step_s / self.substeps
 
     @property
+    def samples_per_second(self) -> int:
+        """Output samples in one second of simulated time (at least 1): the once-a-second
+        figures (the enclosure test, `energy_created_1s_j`) take every this-many-th sample."""
+        return max(1, round(1.0 / self.output_interval_s))
+
+    @property
     def output_every_steps(self) -> int:
         """Record a sample every this many outer steps (nearest to `output_interval_s`)."""
         return max(1, round(self.output_interval_s / self.time_step_s))
