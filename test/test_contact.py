@@ -250,3 +250,39 @@ def test_skipping_points_clear_of_the_target_changes_nothing():
             assert sim.first_contact_time_s is not None
             digests.append(sim.state_digest())
     assert digests[0] == digests[1]
+
+
+def test_chaser_drawn_onto_the_target_stops_at_it():
+    """Chaser and target collide in PyBullet: a chaser sent at the target's side at 0.5 m/s
+    meets it when the gap has closed, does not pass into it (PyBullet's contact lets a few mm
+    through), keeps the total momentum and loses energy in the impact. Without the collision
+    the chaser would be 0.7 m deep in the target by 2 s."""
+    probe = load_scenario("free")
+    with Simulation(probe, 0.01) as sim:
+        chaser0 = sim.rigid.position_m
+        half = sim.rigid.chaser_half_side_m
+    gap0 = 0.3
+    # the target's main body (radius 1.95 m, axis along x) beside the chaser's +y face
+    target = [chaser0[0], chaser0[1] + half + 1.95 + gap0, chaser0[2]]
+    with Simulation(load_scenario("free", {"target.position_m": target}), 2.5) as sim:
+        rigid = sim.rigid
+        assert rigid.chaser_target_gap_m() == pytest.approx(gap0, abs=1e-3)
+        from tethered_net_sim.rigid_world import pb
+        pb.resetBaseVelocity(rigid.body, [0.0, 0.5, 0.0], [0.0, 0.0, 0.0],
+                             physicsClientId=rigid._client)
+        rigid._read()
+        m_t = rigid.target_geometry.mass_kg
+        p0 = sim.linear_momentum_n_s() + m_t * rigid.target_velocity_m_s
+        e0 = sim.energy_j()["total"]
+        least = math.inf
+        for _ in range(2000):
+            sim.step()
+            least = min(least, rigid.chaser_target_gap_m())
+        assert sim.chaser_target_contact_time_s == pytest.approx(gap0 / 0.5, abs=0.01)
+        assert least > -0.01                                   # stopped at the surface
+        p1 = sim.linear_momentum_n_s() + m_t * rigid.target_velocity_m_s
+        assert np.abs(p1 - p0).max() < 1e-6 * np.linalg.norm(p0)
+        assert rigid.target_velocity_m_s[1] > 0.05             # the impact pushed the target
+        # the chaser no longer closes on the target
+        assert rigid.velocity_m_s[1] - rigid.target_velocity_m_s[1] < 1e-3
+        assert sim.energy_j()["total"] < e0

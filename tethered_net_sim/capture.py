@@ -117,6 +117,11 @@ class CaptureResult:
             "energy_created_1s_j": energy_created_j(
                 s["energy_total_j"], s["winch_work_j"],
                 every=self.scenario.simulation.samples_per_second),
+            # closest approach of chaser and debris, and the first sample with them in contact
+            # (a chaser drawn onto the target: the capture has failed, whatever the verdicts)
+            "chaser_target_gap_min_m": _min_or_none(s.get("chaser_target_gap_m")),
+            "chaser_target_contact_s": _first_time(t, s.get("chaser_target_gap_m"),
+                                                   lambda g: g <= 0.0),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -143,6 +148,22 @@ def tether_stability_warning(scenario: Scenario) -> str | None:
             f"mass and length, the substep): the tether will chatter and stretch while it "
             f"does. Each doubling of simulation.substeps raises the limit 4 times (README: "
             f"Model, stability limit)")
+
+
+def _min_or_none(values: np.ndarray | None) -> float | None:
+    """The least finite value (None without any: no target, or a recording without it)."""
+    if values is None:
+        return None
+    finite = values[np.isfinite(values)]
+    return float(finite.min()) if finite.size else None
+
+
+def _first_time(t: np.ndarray, values: np.ndarray | None, condition) -> float | None:
+    """The first sample time at which ``condition(values)`` holds (None if never)."""
+    if values is None:
+        return None
+    hits = np.flatnonzero(condition(values))
+    return float(t[hits[0]]) if hits.size else None
 
 
 def _value_from(t: np.ndarray, values: np.ndarray, time_s: float | None) -> float | None:
@@ -213,6 +234,8 @@ class _Sampler:
         self._cover_ahead = None
         self.n_samples += 1
         self.add("enclosure_fraction", cover)
+        # how near the chaser is to the debris (negative: PyBullet has them in contact)
+        self.add("chaser_target_gap_m", rigid.chaser_target_gap_m())
         self.add("contacts", sim.ct_out[6])
         self.add("contact_normal_force_n", sim.ct_out[7])
         for k, axis in enumerate("xyz"):
@@ -385,6 +408,8 @@ class CaptureRun:
         first_contact = sim.first_contact_time_s
         if first_contact is not None:
             events.append((first_contact, "first_contact"))
+        if sim.chaser_target_contact_time_s is not None:
+            events.append((sim.chaser_target_contact_time_s, "chaser_hits_target"))
         events.sort(key=lambda e: e[0])
         verdicts = evaluate_capture(series, first_contact, self.scenario, sim.target_geometry)
         return CaptureResult(scenario=self.scenario, series=series, events=events,

@@ -16,6 +16,7 @@ from .target_model import TargetGeometry  # noqa: E402
 # dashed line
 _EVENT_STYLE = {
     "first_contact": ("tab:purple", ":", "first contact"),
+    "chaser_hits_target": ("tab:brown", "-", "chaser hits target"),
     "station_keeping:on": ("tab:green", "--", "station-keeping on"),
     "station_keeping:off": ("tab:green", ":", "station-keeping off"),
 }

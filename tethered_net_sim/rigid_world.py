@@ -83,6 +83,8 @@ class RigidWorld:
         self.anchor_local_m = np.array(
             [0.0, 0.0, -half - 2.0 * wi.radius_m - scenario.tether.radius_m])
         self._anchor_local = tuple(float(v) for v in self.anchor_local_m)
+        # a sphere about the chaser's centre that holds the box and the drum
+        self._chaser_bound_m = math.sqrt(3.0) * half + 2.0 * wi.radius_m + wi.length_m / 2.0
         self._station_constraint = None
         self.target = None
         self.target_geometry: TargetGeometry | None = None
@@ -105,10 +107,10 @@ class RigidWorld:
                              physicsClientId=c)
         pb.changeDynamics(self.target, -1, linearDamping=0.0, angularDamping=0.0,
                           physicsClientId=c)
-        # the net's contacts are the kernel's; PyBullet must not also collide the target with
-        # the chaser (they never meet in the thesis' scenarios, and the chaser is held apart)
-        pb.setCollisionFilterPair(self.target, self.body, -1, -1, 0, physicsClientId=c)
-        pb.setCollisionFilterPair(self.target, self.body, -1, 0, 0, physicsClientId=c)
+        # the net's contacts are the kernel's. The chaser (box and drum) and the target collide
+        # in PyBullet: a law that holds tension for a minute draws a free chaser onto the
+        # debris (gain_scheduled, in some launches), and it must stop there, not pass through
+        # with its drum paying tether out inside the target (README: capture convergence)
         mass = pb.getDynamicsInfo(self.target, -1, physicsClientId=c)[0]
         if abs(mass - geometry.mass_kg) > 1e-9 * geometry.mass_kg:
             raise RuntimeError(f"PyBullet read mass {mass} from {tp.urdf_path()}, "
@@ -207,6 +209,22 @@ class RigidWorld:
         self._read()
         if self.target is not None:
             self._read_target()
+
+    def chaser_target_gap_m(self, within_m: float = math.inf) -> float:
+        """Least distance between the chaser (box and drum) and the target's collision shapes:
+        negative while they overlap, inf with no target or when they are further apart than
+        ``within_m`` (checked first on bounding spheres, so a far target costs no query)."""
+        if self.target is None:
+            return math.inf
+        reach = self._chaser_bound_m + self.target_geometry.bounding_radius_m
+        p, t = self._pos, self.target_state
+        centres = math.sqrt((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2)
+        if centres - reach > within_m:
+            return math.inf
+        query = max(centres, 0.0) + 1.0 if math.isinf(within_m) else within_m
+        points = pb.getClosestPoints(self.body, self.target, distance=query,
+                                     physicsClientId=self._client)
+        return min((pt[8] for pt in points), default=math.inf)
 
     def linear_momentum_n_s(self) -> np.ndarray:
         """Momentum of chaser and drum, each with its own centre-of-mass velocity."""

@@ -223,6 +223,8 @@ class Simulation:
         self.target_impulse_total_n_s = np.zeros(3)
         self.target_angular_impulse_total_n_m_s = np.zeros(3)
         self.first_contact_time_s: float | None = None
+        # first step at whose end the chaser touches the target (PyBullet collides them)
+        self.chaser_target_contact_time_s: float | None = None
 
         self.step_count = 0
         self._accel = (0.0, 0.0, 0.0)
@@ -342,6 +344,9 @@ class Simulation:
             if self.first_contact_time_s is None and out[K.O_CONTACTS] > 0:
                 self.first_contact_time_s = (self.step_count + 1) * self.dt_s
             rigid.step(force, pos, t_force, t_torque)
+            if (self.chaser_target_contact_time_s is None
+                    and rigid.chaser_target_gap_m(within_m=0.0) <= 0.0):
+                self.chaser_target_contact_time_s = (self.step_count + 1) * self.dt_s
         else:
             rigid.step(force, pos)
         v_after = rigid._lin
