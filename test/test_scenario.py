@@ -558,8 +558,8 @@ def test_capture_scenario_loads(name):
     assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8)
     assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]
     assert s.simulation.output_interval_s == 0.05
-    # 2 substeps where a law pulls: the tether solve's stability limit (README: Model)
-    assert s.simulation.substeps == (1 if name == "free" else 2)
+    # up to 8 substeps where a law pulls: the tether solve's stability limit (README: Model)
+    assert s.simulation.substeps == (1 if name == "free" else 8)
     assert s.control is not None and s.control.law == CAPTURE_LAWS[name]
     if name == "gain_scheduled_station_keeping":
         assert s.control.station_keeping.trigger_drop_m == 0.25

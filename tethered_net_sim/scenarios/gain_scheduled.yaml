@@ -88,8 +88,9 @@ contact:                        # net/tether/corner-mass contact with the target
 simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 120.0             # [s] simulated time (Fig 4.6)
-  substeps: 2                   # [-] XPBD substeps per time step, the most a step takes under the tension rule. 2, not 1: the
-                                # tether solve is stable up to m l / (3 h^2), 6.3 N at 1 substep and 25 N at 2, and the PD laws hold 20 N (README: Model)
+  substeps: 8                   # [-] XPBD substeps per time step, the most a step takes under the tension rule. The tether solve is
+                                # stable up to n^2 m l / (3 dt^2): 6.3 N at 1 substep, 25 N at 2, 400 N at 8. The PD laws hold 20 N, and the
+                                # snaps reach 100-460 N; with at most 2 some launches made 20-170 J from nowhere (README: capture convergence)
   substep_rule: tension         # fixed | tension: every step at `substeps`, or the fewest substeps that keep the last
                                 # step's peak tether tension within substep_tension_fraction of the limit (README: Model)
   substep_tension_fraction: 0.5 # [-] of the stability limit T*(n); here 1 substep up to 3.1 N, 2 above
