@@ -391,6 +391,10 @@ def test_a_node_whose_shutdown_hangs_leaves_with_its_exit_code():
             "    def destroy_node(self):\n"
             "        if sys.argv[1] == 'hang':\n"
             "            time.sleep(60)\n"
+            "        if sys.argv[1] == 'hang_holding_the_gil':\n"
+            "            sys.setswitchinterval(1000.0)\n"
+            "            t = time.monotonic()\n"
+            "            while time.monotonic() - t < 60: pass\n"
             "        return super().destroy_node()\n"
             "sys.exit(node_main.run_node(lambda: Hangs('hangs_on_destroy'), lambda node: 3))\n")
     import time as _time
@@ -403,6 +407,35 @@ def test_a_node_whose_shutdown_hangs_leaves_with_its_exit_code():
         assert done.returncode == 3, done.stderr
         assert ("shutting down took more than 0.5 s" in done.stderr) == warned, done.stderr
         assert took < 20.0, took      # far from the 60 s of the hang
+    # a hang that holds the GIL starves the Python watchdog: the C backstop ends it, with
+    # every thread's stack and exit 1, and `tnet graph` counts it as a cut shutdown
+    t0 = _time.monotonic()
+    done = subprocess.run([sys.executable, "-c", code, "hang_holding_the_gil"],
+                          capture_output=True, text=True, timeout=30)
+    took = _time.monotonic() - t0
+    assert done.returncode == 1, done.stderr
+    assert "shutting down took more than" not in done.stderr    # the Python timer never ran
+    assert "Timeout (0:00:01.500000)!" in done.stderr and "destroy_node" in done.stderr
+    assert took < 20.0, took
+    from tethered_net_sim.graph import _shutdown_was_cut
+    assert _shutdown_was_cut(done.stderr)
+
+
+def test_the_graph_takes_the_shutdown_backstops_exit_and_no_other(tmp_path):
+    """Exit 1 with the backstop's dump in the log is a cut shutdown, not a failed node; exit 1
+    without it, or any other code, is a failure."""
+    from types import SimpleNamespace
+
+    from tethered_net_sim.graph import _failed
+
+    log = tmp_path / "physics.log"
+    log.write_text("[INFO] done\nTimeout (0:00:04)!\nThread 0x1 (most recent call first):\n")
+    assert not _failed(SimpleNamespace(returncode=1), log)
+    assert _failed(SimpleNamespace(returncode=2), log)
+    assert not _failed(SimpleNamespace(returncode=0), log)
+    log.write_text("[INFO] done\nTraceback (most recent call last):\n")
+    assert _failed(SimpleNamespace(returncode=1), log)
+    assert _failed(SimpleNamespace(returncode=1), tmp_path / "missing.log")
 
 
 def test_run_graph_names_the_nodes_whose_shutdown_was_cut_off(tmp_path):

@@ -139,17 +139,37 @@ def _stop(procs: dict[str, subprocess.Popen], grace_s: float = STOP_GRACE_S,
 
 
 def cut_shutdowns(logs: Path, labels) -> list[str]:
-    """The nodes whose log has node_main's warning of a shutdown cut off (the DDS hang)."""
-    from .node_main import SHUTDOWN_CUT_MARK
-
+    """The nodes whose log has node_main's warning of a shutdown cut off (the DDS hang), or
+    its backstop's stack dump (the same hang with the GIL held)."""
     found = []
     for label in labels:
         try:
-            if SHUTDOWN_CUT_MARK in (logs / f"{label}.log").read_text(errors="replace"):
+            if _shutdown_was_cut((logs / f"{label}.log").read_text(errors="replace")):
                 found.append(label)
         except OSError:
             pass
     return found
+
+
+def _shutdown_was_cut(log_text: str) -> bool:
+    from .node_main import SHUTDOWN_BACKSTOP_MARK, SHUTDOWN_CUT_MARK
+
+    return SHUTDOWN_CUT_MARK in log_text or any(
+        line.startswith(SHUTDOWN_BACKSTOP_MARK) for line in log_text.splitlines())
+
+
+def _failed(proc, log: Path) -> bool:
+    """A non-zero exit, except node_main's shutdown backstop (exit 1 with its stack dump in
+    the log): that comes after the node has written everything it owes."""
+    if proc.returncode == 0:
+        return False
+    try:
+        text = log.read_text(errors="replace")
+    except OSError:
+        return True
+    from .node_main import SHUTDOWN_BACKSTOP_MARK
+    return not (proc.returncode == 1 and any(
+        line.startswith(SHUTDOWN_BACKSTOP_MARK) for line in text.splitlines()))
 
 
 def _log_tail(path: Path, lines: int = 15) -> str:
@@ -224,7 +244,7 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
             if progress is not None:
                 progress()
             time.sleep(0.02)
-        if physics_proc.returncode != 0:
+        if _failed(physics_proc, logs / "physics.log"):
             raise GraphError(f"physics node exited with {physics_proc.returncode}:\n"
                              + _log_tail(logs / "physics.log"))
     finally:
@@ -237,7 +257,7 @@ def run_graph(scenario: Scenario, out_dir: Path, *, duration_s: float | None = N
     if not report_path.exists():
         raise GraphError(f"physics node wrote no {report_path}:\n"
                          + _log_tail(logs / "physics.log"))
-    if record and procs["recorder"].returncode != 0:
+    if record and _failed(procs["recorder"], logs / "recorder.log"):
         raise GraphError(f"recorder exited with {procs['recorder'].returncode}:\n"
                          + _log_tail(logs / "recorder.log"))
     return GraphRun(report=json.loads(report_path.read_text()), wall_time_s=wall,

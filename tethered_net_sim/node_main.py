@@ -9,7 +9,11 @@ Shutting down is bounded: DDS can hang for good while a node's participant is de
 (seen here in ``rmw_fastrtps_cpp``, in ``Node.destroy_node``, in one graph run in 10 to 30;
 ros2/rclpy#456 and ros2/rmw_cyclonedds#104 are the same kind of hang). A node has written
 everything it owes (reports, recordings) before it shuts down, so one whose shutdown takes
-longer than `SHUTDOWN_TIMEOUT_S` says so on stderr and leaves with its exit code.
+longer than `SHUTDOWN_TIMEOUT_S` says so on stderr and leaves with its exit code. That
+watchdog is a Python thread, and a hang inside a C call that holds the GIL (seen on
+2026-12-18: the station-keeping node, in ``destroy_node``) keeps it from ever running; so
+faulthandler's C watchdog backs it up `SHUTDOWN_BACKSTOP_S` later: it writes every thread's
+stack (starting with `SHUTDOWN_BACKSTOP_MARK`) and exits with 1.
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ from rclpy.node import Node
 
 SHUTDOWN_TIMEOUT_S = 3.0
 SHUTDOWN_CUT_MARK = "shutting down took more than"     # in the warning; `tnet graph` looks for it
+SHUTDOWN_BACKSTOP_S = 1.0
+SHUTDOWN_BACKSTOP_MARK = "Timeout ("                   # how faulthandler's timeout dump starts
 
 
 class StartupError(RuntimeError):
@@ -87,9 +93,14 @@ def shut_down(node: Node | None, code: int, timeout_s: float | None = None) -> N
     watchdog = threading.Timer(timeout_s, leave)
     watchdog.daemon = True
     watchdog.start()
+    # the backstop needs no GIL (module docstring); it cannot keep the exit code
+    sys.stderr.flush()
+    faulthandler.dump_traceback_later(timeout_s + SHUTDOWN_BACKSTOP_S, exit=True,
+                                      file=sys.stderr)
     try:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     finally:
+        faulthandler.cancel_dump_traceback_later()
         watchdog.cancel()
