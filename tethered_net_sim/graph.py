@@ -152,10 +152,16 @@ def cut_shutdowns(logs: Path, labels) -> list[str]:
 
 
 def _shutdown_was_cut(log_text: str) -> bool:
-    from .node_main import SHUTDOWN_BACKSTOP_MARK, SHUTDOWN_CUT_MARK
+    from .node_main import SHUTDOWN_CUT_MARK
 
-    return SHUTDOWN_CUT_MARK in log_text or any(
-        line.startswith(SHUTDOWN_BACKSTOP_MARK) for line in log_text.splitlines())
+    return SHUTDOWN_CUT_MARK in log_text or _backstop_dumped(log_text)
+
+
+def _backstop_dumped(log_text: str) -> bool:
+    """node_main's shutdown backstop (faulthandler's timeout dump) ended the node."""
+    from .node_main import SHUTDOWN_BACKSTOP_MARK
+
+    return any(line.startswith(SHUTDOWN_BACKSTOP_MARK) for line in log_text.splitlines())
 
 
 def _failed(proc, log: Path) -> bool:
@@ -167,9 +173,7 @@ def _failed(proc, log: Path) -> bool:
         text = log.read_text(errors="replace")
     except OSError:
         return True
-    from .node_main import SHUTDOWN_BACKSTOP_MARK
-    return not (proc.returncode == 1 and any(
-        line.startswith(SHUTDOWN_BACKSTOP_MARK) for line in text.splitlines()))
+    return not (proc.returncode == 1 and _backstop_dumped(text))
 
 
 def _log_tail(path: Path, lines: int = 15) -> str:

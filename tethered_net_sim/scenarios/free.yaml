@@ -89,7 +89,7 @@ contact:                        # net/tether/corner-mass contact with the target
 simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 30.0              # [s] simulated time (the impact and a while after)
-  substeps: 1                   # [-] XPBD substeps per time step. 1 (the controlled captures take up to 2): the tether
+  substeps: 1                   # [-] XPBD substeps per time step. 1 (the controlled captures take up to 8): the tether
                                 # solve is stable up to m l / (3 h^2), 6.3 N here, and the free drum keeps it under 1 N
   substep_rule: fixed           # fixed | tension: every step at `substeps`, or the fewest substeps (up to `substeps`) that
                                 # keep the last step's peak tether tension within substep_tension_fraction of the limit (README: Model)

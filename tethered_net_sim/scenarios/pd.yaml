@@ -90,10 +90,10 @@ simulation:                     # integrator (simulator setting)
   duration_s: 60.0              # [s] simulated time (Fig 4.5)
   substeps: 8                   # [-] XPBD substeps per time step, the most a step takes under the tension rule. The tether solve is
                                 # stable up to n^2 m l / (3 dt^2): 6.3 N at 1 substep, 25 N at 2, 400 N at 8. The PD laws hold 20 N, and the
-                                # snaps reach 100-460 N; with at most 2 some launches made 20-170 J from nowhere (README: capture convergence)
+                                # snaps reach 100-590 N; with at most 2 some launches made 8-170 J from nowhere (README: capture convergence)
   substep_rule: tension         # fixed | tension: every step at `substeps`, or the fewest substeps that keep the last
                                 # step's peak tether tension within substep_tension_fraction of the limit (README: Model)
-  substep_tension_fraction: 0.5 # [-] of the stability limit T*(n); here 1 substep up to 3.1 N, 2 above
+  substep_tension_fraction: 0.5 # [-] of the stability limit T*(n); here 1 substep up to 3.1 N, 2 up to 12.5 N, 3 up to 28 N, 8 above 154 N
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
