@@ -195,26 +195,28 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
         np.testing.assert_allclose(after + 1.0, 1.05 * (before + 1.0), rtol=1e-12)
 
 
-@pytest.mark.parametrize("substeps, rule", [
-    (2, "tension"),
-    (2, "fixed"),
-    pytest.param(1, "tension", marks=pytest.mark.xfail(
+@pytest.mark.parametrize("substeps, rule, limit", [
+    (8, "tension", 0.002),
+    (2, "tension", 0.03),
+    (2, "fixed", 0.03),
+    pytest.param(1, "tension", 0.03, marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="at 1 substep the PD law's 20 N is above the tether solve's stability limit "
                "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by 3-25 % (README)")),
 ])
-def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule):
+def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule, limit):
     """During closure the tether is reeled in against the net wrapped on the target, at up to
-    tens of newtons: its elastic stretch is under 1e-4. The controlled captures take 2
-    substeps (limit 25 N) for this while the tension needs them (the shipped tension rule),
-    or on every step (fixed). Allow 3 % for the numerics: the tension still snaps past the
-    2-substep limit (to 80-220 N), and over six launches 1e-9 apart the excess then reaches
-    0.1-2.5 % with a fixed 2 substeps and 0.2-1.5 % with the rule, against 3-25 % at 1
-    substep (README: capture convergence). This launch: 2.5 % fixed, 0.2 % by the rule."""
+    hundreds of newtons: its elastic stretch is under 1e-4. The controlled captures take up to
+    8 substeps (limit 400 N) by the tension rule, as shipped: over five 120 s launches 1e-9
+    apart the excess stays at 0.02-0.07 %, so 0.2 % is allowed (README: capture convergence).
+    At up to 2 substeps (limit 25 N), by the rule or on every step, the tension snaps past the
+    limit (to 80-220 N), and over six launches the excess reaches 0.1-2.5 % with a fixed 2 and
+    0.2-1.5 % with the rule, against 3-25 % at 1 substep: 3 % is allowed there. This launch:
+    2.5 % fixed, 0.2 % by the rule at up to 2."""
     scenario = load_scenario("gain_scheduled", {"simulation.substeps": substeps,
                                                 "simulation.substep_rule": rule})
     r = run_capture(scenario, duration_s=70.0)
-    assert r.figures()["tether_excess_stretch_max"] < 0.03
+    assert r.figures()["tether_excess_stretch_max"] < limit
     counts = r.substep_counts
     assert sum(counts) == 70_000
     if rule == "tension" and substeps == 2:
