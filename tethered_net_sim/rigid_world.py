@@ -116,6 +116,8 @@ class RigidWorld:
             raise RuntimeError(f"PyBullet read mass {mass} from {tp.urdf_path()}, "
                                f"expected {geometry.mass_kg}")
         self.target_geometry = geometry
+        # centre distance beyond which chaser and target cannot touch (bounding spheres)
+        self._reach_m = self._chaser_bound_m + geometry.bounding_radius_m
         self.target_state = np.zeros(18)
         self._read_target()
 
@@ -216,12 +218,12 @@ class RigidWorld:
         ``within_m`` (checked first on bounding spheres, so a far target costs no query)."""
         if self.target is None:
             return math.inf
-        reach = self._chaser_bound_m + self.target_geometry.bounding_radius_m
         p, t = self._pos, self.target_state
         centres = math.sqrt((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2)
-        if centres - reach > within_m:
+        if centres - self._reach_m > within_m:
             return math.inf
-        query = max(centres, 0.0) + 1.0 if math.isinf(within_m) else within_m
+        # the shapes lie within their bounding spheres, so no gap exceeds `centres + reach`
+        query = centres + self._reach_m if math.isinf(within_m) else within_m
         points = pb.getClosestPoints(self.body, self.target, distance=query,
                                      physicsClientId=self._client)
         return min((pt[8] for pt in points), default=math.inf)
