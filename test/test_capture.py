@@ -199,10 +199,6 @@ def test_excess_stretch_measures_a_tether_longer_than_its_elastic_length():
     (8, "tension", 0.002),
     (2, "tension", 0.03),
     (2, "fixed", 0.03),
-    pytest.param(1, "tension", 0.03, marks=pytest.mark.xfail(
-        strict=True, raises=AssertionError,
-        reason="at 1 substep the PD law's 20 N is above the tether solve's stability limit "
-               "m l / (3 h^2) = 6.3 N: the tether chatters and stretches by 3-25 % (README)")),
 ])
 def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule, limit):
     """During closure the tether is reeled in against the net wrapped on the target, at up to
@@ -226,6 +222,18 @@ def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule, lim
         assert 1.0 < r.figures()["substeps_mean"] < 2.0
     elif substeps == 2:
         assert counts[2] == 70_000
+
+
+def test_one_substep_does_not_hold_the_tether():
+    """Why the captures take more than one substep: at 1 substep the PD law's 20 N is above
+    the tether solve's stability limit m l / (3 h^2) = 6.3 N, so the tether chatters and
+    stretches. Over five 70 s launches the excess reaches 1.4-4.2 % (3-25 % before the
+    contact fix of 2026-12-18, README), against the 0.2 % that up to 8 substeps hold it to;
+    this launch, 1.4 %."""
+    scenario = load_scenario("gain_scheduled", {"simulation.substeps": 1})
+    r = run_capture(scenario, duration_s=70.0)
+    assert r.figures()["tether_excess_stretch_max"] > 0.005
+    assert r.substep_counts[1] == 70_000
 
 
 def test_capture_cli_writes_outputs_and_json(tmp_path, capsys):

@@ -165,6 +165,32 @@ def test_fast_node_does_not_tunnel_through_a_thin_plate():
     assert lowest > -0.01 - NODE_R           # never came out below it
 
 
+@pytest.mark.parametrize("beyond_m, pushed", [(0.5, False), (0.0, True)])
+def test_kept_plane_lets_go_of_a_point_that_has_left_the_target(beyond_m, pushed):
+    """A contact keeps the plane its point came in by (so that a point driven through a thin
+    part is pushed back out the side it entered), but a point farther outside the target
+    than it is inside that plane has left the body and gets no force from it. Until
+    2026-12-18 the infinite plane held such points: in the captures, tether particles up to
+    a metre from the target, in 28 % of the station-keeping run's steps."""
+    g = load_target_geometry(DATA / "plate.urdf")       # 2 x 2 m, 2 cm thick: top at z = 0.01
+    bench = ParticleBench(g.shapes, [NODE_KG], NODE_R, mu=0.0, bound_m=g.bounding_radius_m,
+                          sweep_m=0.25 * g.min_feature_m)
+    depth = 0.002                                         # inside the top face's plane
+    bench.x[0] = [0.9 + beyond_m, 0.0, 0.01 + NODE_R - depth]
+    # the contact kept from earlier: the top face, at (0.9, 0, 0.01) (target frame = world)
+    bench.ct_state[0, 6] = 1.0
+    bench.ct_state[0, 7:10] = [0.0, 0.0, 1.0]
+    bench.ct_state[0, 10:13] = [0.9, 0.0, 0.01]
+    out = bench.step()
+    if pushed:        # over the plate (the closest-point test agrees): pushed out, k * depth
+        assert out[K.O_NORMAL_FORCE] > 0.25 * 1000.0 * depth
+        assert bench.v[0, 2] > 0.0
+    else:             # 0.5 m past the edge: free
+        assert out[K.O_NORMAL_FORCE] == 0.0
+        assert bench.ct_state[0, 6] == 0.0
+        assert bench.v[0, 2] == 0.0
+
+
 def _capture_sim(duration_s: float, **overrides) -> Simulation:
     # the target brought up to 6 m below the stowed net so that the net reaches it in ~4 s
     scenario = load_scenario("free", {"target.position_m": [1.1, -0.65, -6.5], **overrides})

@@ -870,6 +870,11 @@ def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_
             # its half-space: a point pushed deep (or through a thin part) by a fast impact
             # is pushed back out the side it came in by. Near the surface the half-space
             # follows the closest point, so that a sliding point sees the curved surface.
+            # A point that is farther outside the target than it is inside the kept plane
+            # has left the body (slid off an edge, or off a curved face along its tangent)
+            # and is let go: the plane is infinite, and until 2026-12-18 it held such points
+            # up as far as a metre from the target. A point that went through a thin part is
+            # always deeper inside the plane it came in by than it is beyond the far face.
             hx = tgt[T_ROT + 0] * state[7] + tgt[T_ROT + 1] * state[8] + tgt[T_ROT + 2] * state[9]
             hy = tgt[T_ROT + 3] * state[7] + tgt[T_ROT + 4] * state[8] + tgt[T_ROT + 5] * state[9]
             hz = tgt[T_ROT + 6] * state[7] + tgt[T_ROT + 7] * state[8] + tgt[T_ROT + 8] * state[9]
@@ -879,7 +884,8 @@ def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_
                 + tgt[T_ROT + 5] * state[12]
             qz = oz + tgt[T_ROT + 6] * state[10] + tgt[T_ROT + 7] * state[11] \
                 + tgt[T_ROT + 8] * state[12]
-            if hx * (px - qx) + hy * (py - qy) + hz * (pz - qz) - radius < 0.0:
+            inside = hx * (px - qx) + hy * (py - qy) + hz * (pz - qz) - radius
+            if inside < 0.0 and (hit or d - radius <= -inside):
                 if not (hit and d > radius - contact[K_SWEEP]):
                     hit = True
                     nx = hx
