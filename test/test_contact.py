@@ -219,6 +219,25 @@ def test_target_momentum_change_equals_the_impulse_the_net_gave_it():
         assert np.abs(dh - ang).max() < 1e-6 * max(1.0, np.linalg.norm(ang)) + 1e-9
 
 
+def test_no_point_is_pushed_from_afar_while_the_net_wraps_the_target():
+    """Every point the contact pushes is at the target: at its last distance query it is no
+    farther outside than it is inside its kept plane (the contact's depth, F/k: millimetres
+    here), so 5 cm is a generous bound. Before the kept plane let go of points that had left
+    the body (2026-12-18), this run pushed points up to 0.53 m from the target, in 1,072
+    contact-steps beyond 5 cm."""
+    with _capture_sim(12.0) as sim:
+        worst = -1.0
+        for _ in range(12_000):
+            sim.step()
+            used = int(sim.pool_n[1])
+            pushed = (sim.ct_lam[:used] > 0.0) & (sim.w[:used] > 0.0)
+            if pushed.any():
+                gap = sim.ct_state[:used, K.S_DIST][pushed] - sim.radius[:used][pushed]
+                worst = max(worst, float(gap.max()))
+        assert sim.first_contact_time_s is not None
+        assert worst < 0.05, f"a point {worst:.3f} m outside the target was pushed"
+
+
 def test_fixed_chaser_does_not_move_while_the_winch_pulls():
     with _capture_sim(3.0) as sim:
         sim.run(1.0)
