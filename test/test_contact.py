@@ -307,9 +307,11 @@ def test_chaser_drawn_onto_the_target_stops_at_it():
         chaser0 = sim.rigid.position_m
         half = sim.rigid.chaser_half_side_m
     gap0 = 0.3
-    # the target's main body (radius 1.95 m, axis along x) beside the chaser's +y face
+    # the target's main body (radius 1.95 m, axis along x: yaw 90 deg) beside the chaser's +y face
     target = [chaser0[0], chaser0[1] + half + 1.95 + gap0, chaser0[2]]
-    with Simulation(load_scenario("free", {"target.position_m": target}), 2.5) as sim:
+    with Simulation(load_scenario("free", {"target.position_m": target,
+                                           "target.orientation_rpy_deg": [0.0, 0.0, 90.0]}),
+                    2.5) as sim:
         rigid = sim.rigid
         assert rigid.chaser_target_gap_m() == pytest.approx(gap0, abs=1e-3)
         from tethered_net_sim.rigid_world import pb

@@ -110,7 +110,7 @@ ALL_DEFAULTS = {
 TARGET_DEFAULTS = {  # thesis Table 4.1 / section 4.1.3
     "urdf": "zenit2",
     "position_m": [1.1, -0.65, -23.95],
-    "orientation_rpy_deg": [0.0, 0.0, 90.0],
+    "orientation_rpy_deg": [0.0, 0.0, 59.4208],
     "velocity_m_s": [0.0, 0.0, 0.0],
     "angular_velocity_rad_s": [0.0, 0.0, 0.0],
 }
@@ -360,11 +360,30 @@ def test_scenario_constants():
     )
 
 
+@pytest.mark.parametrize("name", sorted(CAPTURE_DURATIONS_S))
+def test_target_axis_crosses_the_deployment_axis(name):
+    """Section 4.1.3: the main cylinder's axis is parallel to the xy-plane and intersects the
+    net's deployment axis (x = y = 0), with r_G off it; so the axis through r_G must meet the
+    z-axis, on the stage body's side (the URDF's +y; the nozzle is at -y). With the axis
+    along x (yaw 90 deg, until 2026-12-18) it passed 0.65 m beside it."""
+    from tethered_net_sim.target_model import rpy_matrix
+
+    target = load_scenario(name).target
+    rot = rpy_matrix(*(math.radians(a) for a in target.orientation_rpy_deg))
+    axis = rot @ [0.0, 1.0, 0.0]
+    p = target.position_m
+    assert abs(axis[2]) < 1e-12                              # parallel to the xy-plane
+    miss_m = abs(p[0] * axis[1] - p[1] * axis[0])            # its distance from the z-axis
+    assert miss_m < 1e-4
+    along_m = -(p[0] * axis[0] + p[1] * axis[1])             # where it meets it, from r_G
+    assert along_m == pytest.approx(math.hypot(p[0], p[1]), rel=1e-6)
+
+
 def test_target_defaults_are_thesis_values():
     target = TargetParams()
     assert target.urdf == "zenit2"
     assert target.position_m == (1.1, -0.65, -23.95)
-    assert target.orientation_rpy_deg == (0.0, 0.0, 90.0)
+    assert target.orientation_rpy_deg == (0.0, 0.0, 59.4208)
     assert target.velocity_m_s == (0.0, 0.0, 0.0)
     assert target.angular_velocity_rad_s == (0.0, 0.0, 0.0)
     # an empty mapping means a target with all defaults; absent or null means none
@@ -610,7 +629,7 @@ def test_target_overrides():
     assert (key, value) == ("target.position_m", [0, 0, -30])
     s = load_scenario("free", {key: value})
     assert s.target.position_m == (0.0, 0.0, -30.0)
-    assert s.target.orientation_rpy_deg == (0.0, 0.0, 90.0)
+    assert s.target.orientation_rpy_deg == (0.0, 0.0, 59.4208)
     # setting a key of an absent target adds one, the other keys at their defaults
     added = load_scenario("double", {key: value}).target
     assert added == TargetParams(position_m=(0.0, 0.0, -30.0))

@@ -482,7 +482,9 @@ class TargetParams(_Validated):
 
     urdf: str = "zenit2"
     position_m: Vector3 = (1.1, -0.65, -23.95)
-    orientation_rpy_deg: Vector3 = (0.0, 0.0, 90.0)
+    # the axis through r_G crosses the deployment axis (x = y = 0): yaw = atan2(1.1, 0.65), with
+    # the URDF's +y (the stage body's side) towards it (thesis section 4.1.3)
+    orientation_rpy_deg: Vector3 = (0.0, 0.0, 59.4208)
     velocity_m_s: Vector3 = (0.0, 0.0, 0.0)
     angular_velocity_rad_s: Vector3 = (0.0, 0.0, 0.0)
 

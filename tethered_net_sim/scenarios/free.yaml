@@ -71,8 +71,10 @@ target:                         # target debris (Table 4.1, section 4.1.3); null
   urdf: zenit2                  # packaged name (tethered_net_sim/targets/<name>.urdf) or a .urdf path
                                 # (relative paths are from this file's directory)
   position_m: [1.1, -0.65, -23.95]      # [m] centre of mass r_G; its top is at z = -22 (d_target = 22 m)
-  orientation_rpy_deg: [0.0, 0.0, 90.0] # [deg] fixed-axis roll, pitch, yaw: main cylinder axis in the
-                                        # xy-plane, crossing the net's deployment axis (Fig 4.2)
+  orientation_rpy_deg: [0.0, 0.0, 59.4208] # [deg] fixed-axis roll, pitch, yaw: main cylinder axis in the
+                                        # xy-plane, crossing the net's deployment axis (section 4.1.3, Fig 4.2): the axis
+                                        # through r_G runs along (-1.1, 0.65), yaw = atan2(1.1, 0.65), and the
+                                        # stage body's side (the URDF's +y) faces the deployment axis
   velocity_m_s: [0.0, 0.0, 0.0]         # [m/s] initial velocity (constant distance to the chaser)
   angular_velocity_rad_s: [0.0, 0.0, 0.0]  # [rad/s] initial angular velocity (zero, section 4.1.3)
 
