@@ -204,8 +204,9 @@ def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule, lim
     """During closure the tether is reeled in against the net wrapped on the target, at up to
     hundreds of newtons: its elastic stretch is under 1e-4. The controlled captures take up to
     8 substeps (limit 400 N) by the tension rule, as shipped: over five 120 s launches 1e-9
-    apart of each controlled capture the excess stays at 0.02-0.08 %, so 0.2 % is allowed
-    (README: capture convergence).
+    apart of each controlled capture the excess stays under 0.13 % (0.02-0.08 % with the old
+    target orientation), so 0.2 % is allowed (README: capture convergence; this launch,
+    0.02 %).
     At up to 2 substeps (limit 25 N), by the rule or on every step, the tension snaps past the
     limit (to 80-220 N), and over six launches the excess reaches 0.1-2.5 % with a fixed 2 and
     0.2-1.5 % with the rule (measured before the contact fix of 2026-12-18), against 1.4-4.2 %
@@ -229,8 +230,8 @@ def test_one_substep_does_not_hold_the_tether():
     """Why the captures take more than one substep: at 1 substep the PD law's 20 N is above
     the tether solve's stability limit m l / (3 h^2) = 6.3 N, so the tether chatters and
     stretches. Over five 70 s launches the excess reaches 1.4-4.2 % (3-25 % before the
-    contact fix of 2026-12-18, README), against the 0.2 % that up to 8 substeps hold it to;
-    this launch, 1.4 %."""
+    contact fix of 2026-12-18, README; both with the old target orientation), against the
+    0.2 % that up to 8 substeps hold it to; this launch, with the corrected target, 1.2 %."""
     scenario = load_scenario("gain_scheduled", {"simulation.substeps": 1})
     r = run_capture(scenario, duration_s=70.0)
     assert r.figures()["tether_excess_stretch_max"] > 0.005
