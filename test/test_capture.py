@@ -44,6 +44,38 @@ def test_enclosure_fraction_of_known_shapes():
     assert enclosure_fraction(5.0 * pts, tris, np.zeros(3)) >= 0.99
 
 
+def test_compiled_enclosure_fraction_is_the_numpy_one():
+    """The runs sample the compiled twin; it must give the reference's value exactly (a
+    count of rays over 256), on the known shapes above, 40 crumpled ones (random offsets
+    of 0.2-2 m per node) and 20 flat nets 0.5-20 m away, about random centres (seeded)."""
+    from tethered_net_sim.capture_criteria import enclosure_fraction_compiled
+
+    tris = net_triangles(N)
+    rng = np.random.default_rng(7)
+    u = np.linspace(-1, 1, N)
+    a, b = np.meshgrid(u, u, indexing="ij")
+    x, y = a.ravel(), b.ravel()
+    z = 1.0 - np.abs(x) - np.abs(y)
+    fold = z < 0
+    ball = np.stack([np.where(fold, np.sign(x) * (1 - np.abs(y)), x),
+                     np.where(fold, np.sign(y) * (1 - np.abs(x)), y), z], axis=1)
+    ball = 5.0 * ball / np.linalg.norm(ball, axis=1)[:, None]
+    shapes = [_flat_net(1.0), _flat_net(100.0), ball]
+    for k in range(40):
+        base = shapes[k % len(shapes)]
+        shapes.append(base + rng.normal(scale=0.2 + 1.8 * rng.random(), size=base.shape))
+    for height_m in rng.uniform(0.5, 20.0, size=20):   # open nets at many distances
+        shapes.append(_flat_net(height_m) + rng.normal(scale=0.3, size=(N * N, 3)))
+    values = []
+    for pts in shapes:
+        centre = rng.normal(scale=1.0, size=3)
+        ref = enclosure_fraction(pts, tris, centre)
+        assert enclosure_fraction_compiled(pts, tris, centre) == ref
+        values.append(ref)
+    # the cases are not all alike: open and closed nets, and many values between
+    assert min(values) < 0.05 and max(values) > 0.95 and len(set(values)) > 20
+
+
 def _series(area, heights, closing, cover):
     n = len(area)
     t = np.arange(n) * 1.0

@@ -17,7 +17,7 @@ import numpy as np
 
 from controllers import FreeWinch, Measurement, WinchCommand, make_law, make_station_keeping
 
-from .capture_criteria import (CaptureVerdicts, enclosure_fraction, evaluate_capture,
+from .capture_criteria import (CaptureVerdicts, enclosure_fraction_compiled, evaluate_capture,
                                far_side_heights_m, net_triangles)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
@@ -256,7 +256,7 @@ class _Sampler:
 
     def _enclosure(self) -> float:
         sim = self.sim
-        return enclosure_fraction(sim.x[: sim.net.n_particles], self.triangles,
+        return enclosure_fraction_compiled(sim.x[: sim.net.n_particles], self.triangles,
                                   sim.rigid.target_position_m)
 
     def arrays(self) -> dict[str, np.ndarray]:

@@ -73,6 +73,18 @@ def enclosure_fraction(positions_m: np.ndarray, triangles: np.ndarray,
     return float(hit.any(axis=1).mean())
 
 
+def enclosure_fraction_compiled(positions_m: np.ndarray, triangles: np.ndarray,
+                                centre_m: np.ndarray) -> float:
+    """`enclosure_fraction`, compiled (kernels.enclosure_hits): the same value, about a tenth
+    of the time; what a run samples once a simulated second."""
+    from .kernels import enclosure_hits
+
+    hits = enclosure_hits(np.ascontiguousarray(positions_m, dtype=np.float64),
+                          np.ascontiguousarray(triangles, dtype=np.int64),
+                          np.ascontiguousarray(centre_m, dtype=np.float64), _DIRS)
+    return hits / _N_DIRECTIONS
+
+
 @dataclass(frozen=True)
 class Verdict:
     passed: bool | None      # None: could not be judged (e.g. no closure phase)

@@ -1529,3 +1529,55 @@ def explicit_spring_step(x, v, inv_m, nc_i, nc_j, nc_rest, nc_k, nc_c, force, dt
             for d in range(3):
                 v[p, d] += dt * force[p, d] * inv_m[p]
                 x[p, d] += dt * v[p, d]
+
+
+@njit(cache=True)
+def enclosure_hits(positions, triangles, centre, dirs):
+    """Number of the rays `dirs` from `centre` that meet a triangle of the net: the compiled
+    twin of `capture_criteria.enclosure_fraction` (numpy, all rays against all triangles,
+    about 20 ms a call on the 23 x 23 net), with the same arithmetic, each ray stopping at
+    its first hit."""
+    n_tri = triangles.shape[0]
+    p0 = np.empty((n_tri, 3))
+    e1 = np.empty((n_tri, 3))
+    e2 = np.empty((n_tri, 3))
+    q = np.empty((n_tri, 3))
+    for t in range(n_tri):
+        a = triangles[t, 0]
+        b = triangles[t, 1]
+        c = triangles[t, 2]
+        for k in range(3):
+            p0[t, k] = positions[a, k] - centre[k]
+            e1[t, k] = positions[b, k] - positions[a, k]
+            e2[t, k] = positions[c, k] - positions[a, k]
+        # tvec = -p0 (the ray's origin minus vertex 0); q = tvec x e1
+        tx = -p0[t, 0]
+        ty = -p0[t, 1]
+        tz = -p0[t, 2]
+        q[t, 0] = ty * e1[t, 2] - tz * e1[t, 1]
+        q[t, 1] = tz * e1[t, 0] - tx * e1[t, 2]
+        q[t, 2] = tx * e1[t, 1] - ty * e1[t, 0]
+    hits = 0
+    for r in range(dirs.shape[0]):
+        dx = dirs[r, 0]
+        dy = dirs[r, 1]
+        dz = dirs[r, 2]
+        for t in range(n_tri):
+            px = dy * e2[t, 2] - dz * e2[t, 1]
+            py = dz * e2[t, 0] - dx * e2[t, 2]
+            pz = dx * e2[t, 1] - dy * e2[t, 0]
+            det = px * e1[t, 0] + py * e1[t, 1] + pz * e1[t, 2]
+            if not abs(det) > 1e-12:
+                continue
+            inv = 1.0 / det
+            u = (px * -p0[t, 0] + py * -p0[t, 1] + pz * -p0[t, 2]) * inv
+            if not u >= 0.0:
+                continue
+            v = (dx * q[t, 0] + dy * q[t, 1] + dz * q[t, 2]) * inv
+            if not (v >= 0.0 and u + v <= 1.0):
+                continue
+            dist = (q[t, 0] * e2[t, 0] + q[t, 1] * e2[t, 1] + q[t, 2] * e2[t, 2]) * inv
+            if dist > 0.0:
+                hits += 1
+                break
+    return hits
