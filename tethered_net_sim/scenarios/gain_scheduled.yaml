@@ -95,7 +95,8 @@ simulation:                     # integrator (simulator setting)
                                 # snaps reach 100-590 N; with at most 2 some launches made 8-170 J from nowhere (README: capture convergence)
   substep_rule: tension         # fixed | tension: every step at `substeps`, or the fewest substeps that keep the last
                                 # step's peak tether tension within substep_tension_fraction of the limit (README: Model)
-  substep_tension_fraction: 0.5 # [-] of the stability limit T*(n); here 1 substep up to 3.1 N, 2 up to 12.5 N, 3 up to 28 N, 8 above 154 N
+  substep_tension_fraction: 0.7 # [-] of the stability limit T*(n); here 1 substep up to 4.4 N, 2 up to 17.6 N, 3 up to 39.5 N, 8 above 215 N
+                                # (0.5 until 2026-12-18; README, Model: what 0.35, 0.5 and 0.7 give)
   iterations: 1                 # [-] solver iterations per substep
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
