@@ -183,6 +183,24 @@ def test_figures_read_the_mouth_where_the_net_meets_the_target_and_where_closure
     assert f["mouth_area_ratio_closure_start"] == s["mouth_area_ratio"][int(np.argmax(t >= 18.0))]
 
 
+def test_the_chaser_contact_figure_is_the_step_it_touched(free_run):
+    """`chaser_target_contact_s` is the step the chaser touched the target (the event), even
+    when the touch falls between two 0.05 s samples of the gap and no sample shows it; with
+    no event it is the first sample with a gap <= 0, and None when there is neither."""
+    import dataclasses
+
+    r = free_run
+    t = r.series["time_s"]
+    assert r.figures()["chaser_target_contact_s"] is None         # 30 s free: far apart
+    clear = dict(r.series, chaser_target_gap_m=np.full(len(t), 0.5))
+    touched = dataclasses.replace(r, series=clear,
+                                  events=r.events + [(12.3456, "chaser_hits_target")])
+    assert touched.figures()["chaser_target_contact_s"] == 12.3456
+    sampled = dict(clear, chaser_target_gap_m=np.where(t >= 20.0, -0.001, 0.5))
+    assert dataclasses.replace(r, series=sampled).figures()["chaser_target_contact_s"] == \
+        t[int(np.argmax(t >= 20.0))]
+
+
 def test_the_capture_reports_the_tether_stability_limit_and_warns_above_it(capsys, tmp_path):
     """T* = m l / (3 h^2) (the closed form test_physics checks on a chain): 6.27 N for the
     capture tether's 0.188 g, 0.1 m sections at 1 ms, four times that at 2 substeps. A law

@@ -120,8 +120,11 @@ class CaptureResult:
             # closest approach of chaser and debris, and the first sample with them in contact
             # (a chaser drawn onto the target: the capture has failed, whatever the verdicts)
             "chaser_target_gap_min_m": _min_or_none(s.get("chaser_target_gap_m")),
-            "chaser_target_contact_s": _first_time(t, s.get("chaser_target_gap_m"),
-                                                   lambda g: g <= 0.0),
+            # the step it happened (the event), not the first 0.05 s sample that shows it:
+            # a touch can begin and end between two samples
+            "chaser_target_contact_s": next(
+                (time_s for time_s, what in self.events if what == "chaser_hits_target"),
+                _first_time(t, s.get("chaser_target_gap_m"), lambda g: g <= 0.0)),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
