@@ -117,11 +117,11 @@ class CaptureResult:
             "energy_created_1s_j": energy_created_j(
                 s["energy_total_j"], s["winch_work_j"],
                 every=self.scenario.simulation.samples_per_second),
-            # closest approach of chaser and debris, and the first sample with them in contact
-            # (a chaser drawn onto the target: the capture has failed, whatever the verdicts)
-            "chaser_target_gap_min_m": _min_or_none(s.get("chaser_target_gap_m")),
-            # the step it happened (the event), not the first 0.05 s sample that shows it:
+            # closest approach of chaser and debris (sampled), and when they first touched
+            # (a chaser drawn onto the target: the capture has failed, whatever the verdicts):
+            # the step it happened (the event), not the first 0.05 s sample that shows it, as
             # a touch can begin and end between two samples
+            "chaser_target_gap_min_m": _min_or_none(s.get("chaser_target_gap_m")),
             "chaser_target_contact_s": next(
                 (time_s for time_s, what in self.events if what == "chaser_hits_target"),
                 _first_time(t, s.get("chaser_target_gap_m"), lambda g: g <= 0.0)),

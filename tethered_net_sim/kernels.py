@@ -1535,8 +1535,8 @@ def explicit_spring_step(x, v, inv_m, nc_i, nc_j, nc_rest, nc_k, nc_c, force, dt
 def enclosure_hits(positions, triangles, centre, dirs):
     """Number of the rays `dirs` from `centre` that meet a triangle of the net: the compiled
     twin of `capture_criteria.enclosure_fraction` (numpy, all rays against all triangles,
-    about 20 ms a call on the 23 x 23 net), with the same arithmetic, each ray stopping at
-    its first hit."""
+    about 25 ms a call on the 23 x 23 net), with the same arithmetic, each ray stopping at
+    its first hit (about 2.7 ms)."""
     n_tri = triangles.shape[0]
     p0 = np.empty((n_tri, 3))
     e1 = np.empty((n_tri, 3))
