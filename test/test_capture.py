@@ -254,13 +254,13 @@ def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule, lim
     """During closure the tether is reeled in against the net wrapped on the target, at up to
     hundreds of newtons: its elastic stretch is under 1e-4. The controlled captures take up to
     8 substeps (limit 400 N) by the tension rule, as shipped: over five 120 s launches 1e-9
-    apart of each controlled capture the excess stays under 0.13 % (0.02-0.08 % with the old
-    target orientation), so 0.2 % is allowed (README: capture convergence; this launch,
-    0.02 %).
+    apart of each controlled capture the excess stays under 0.13 % (at the substep fraction
+    0.5 too; 0.02-0.08 % with the old target orientation), so 0.2 % is allowed (README:
+    Model, which fraction; this launch, 0.05 %).
     At up to 2 substeps (limit 25 N), by the rule or on every step, the tension snaps past the
     limit (to 80-220 N), and over six launches the excess reaches 0.1-2.5 % with a fixed 2 and
-    0.2-1.5 % with the rule (measured before the contact fix of 2026-12-18), against 1.4-4.2 %
-    at 1 substep (next test): 3 % is allowed there."""
+    0.2-1.5 % with the rule (measured before the contact fix of 2026-12-18; this launch now
+    0.30 % and 0.23 %), against 1.4-4.2 % at 1 substep (next test): 3 % is allowed there."""
     scenario = load_scenario("gain_scheduled", {"simulation.substeps": substeps,
                                                 "simulation.substep_rule": rule})
     r = run_capture(scenario, duration_s=70.0)
