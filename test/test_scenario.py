@@ -579,6 +579,10 @@ def test_capture_scenario_loads(name):
     assert s.simulation.output_interval_s == 0.05
     # up to 8 substeps where a law pulls: the tether solve's stability limit (README: Model)
     assert s.simulation.substeps == (1 if name == "free" else 8)
+    # as many as the tension needs, within 0.7 of the limit (README: Model, which fraction)
+    if name != "free":
+        assert s.simulation.substep_rule == "tension"
+        assert s.simulation.substep_tension_fraction == 0.7
     assert s.control is not None and s.control.law == CAPTURE_LAWS[name]
     if name == "gain_scheduled_station_keeping":
         assert s.control.station_keeping.trigger_drop_m == 0.25
