@@ -186,7 +186,8 @@ def test_figures_read_the_mouth_where_the_net_meets_the_target_and_where_closure
 def test_the_chaser_contact_figure_is_the_step_it_touched(free_run):
     """`chaser_target_contact_s` is the step the chaser touched the target (the event), even
     when the touch falls between two 0.05 s samples of the gap and no sample shows it; with
-    no event it is the first sample with a gap <= 0, and None when there is neither."""
+    no event, the step the series carries (a recording's); without either, the first sample
+    with a gap <= 0, and None when there is none."""
     import dataclasses
 
     r = free_run
@@ -196,6 +197,8 @@ def test_the_chaser_contact_figure_is_the_step_it_touched(free_run):
     touched = dataclasses.replace(r, series=clear,
                                   events=r.events + [(12.3456, "chaser_hits_target")])
     assert touched.figures()["chaser_target_contact_s"] == 12.3456
+    carried = dict(clear, chaser_target_contact_s=np.where(t >= 12.35, 12.3456, np.nan))
+    assert dataclasses.replace(r, series=carried).figures()["chaser_target_contact_s"] == 12.3456
     sampled = dict(clear, chaser_target_gap_m=np.where(t >= 20.0, -0.001, 0.5))
     assert dataclasses.replace(r, series=sampled).figures()["chaser_target_contact_s"] == \
         t[int(np.argmax(t >= 20.0))]

@@ -337,3 +337,26 @@ def test_a_foreign_rosbag2_mcap_plays_and_reports_say_what_is_missing(tmp_path):
         player.destroy_node()
         sink.destroy_node()
     assert [m.data for m in got] == [f"hello {i}" for i in range(20)]
+
+
+def test_the_report_has_the_step_the_chaser_touched_the_target(tmp_path):
+    """The touch is carried in the recording (the truth row's `chaser_target_contact_s`), so
+    the report gives the step of the event, as the live run does, not the first 0.05 s sample
+    that shows the gap closed: with the target overlapping the chaser by 5 mm from the start,
+    the sample at t = 0 already shows it, the event is the first step's end, 0.001 s."""
+    probe = load_scenario("free")
+    from tethered_net_sim.simulation import Simulation
+    with Simulation(probe, 0.01) as sim:
+        chaser0 = sim.rigid.position_m
+        half = sim.rigid.chaser_half_side_m
+    target = [chaser0[0], chaser0[1] + half + 1.95 - 0.005, chaser0[2]]
+    scenario = load_scenario("free", {"target.position_m": target,
+                                      "target.orientation_rpy_deg": [0.0, 0.0, 90.0],
+                                      "simulation.duration_s": 0.5, "name": "touch"})
+    bag = tmp_path / "touch.mcap"
+    run = run_graph(scenario, tmp_path / "graph", bag_path=bag)
+    assert run.report["figures"]["chaser_target_contact_s"] == pytest.approx(0.001)
+    summary = bag_report(bag, tmp_path / "report", plots=False)
+    assert summary["figures"]["chaser_target_contact_s"] == pytest.approx(0.001)
+    assert [t for t, label in summary["events"] if label == "chaser_hits_target"] == \
+        [pytest.approx(0.001)]

@@ -164,6 +164,10 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     scenario, meta = recorded_scenario(bag)
     series = _series(bag)
     events, first_contact, recorded = _events_and_first_contact(bag)
+    touched = series.get("chaser_target_contact_s")      # absent from older recordings
+    if touched is not None and np.isfinite(touched).any():
+        events.append((float(touched[np.isfinite(touched)][0]), "chaser_hits_target"))
+        events.sort(key=lambda e: e[0])
     geometry = load_target_geometry(scenario.target.urdf_path()) \
         if scenario.target is not None else None
     verdicts = evaluate_capture(series, first_contact, scenario, geometry)

@@ -122,9 +122,7 @@ class CaptureResult:
             # the step it happened (the event), not the first 0.05 s sample that shows it, as
             # a touch can begin and end between two samples
             "chaser_target_gap_min_m": _min_or_none(s.get("chaser_target_gap_m")),
-            "chaser_target_contact_s": next(
-                (time_s for time_s, what in self.events if what == "chaser_hits_target"),
-                _first_time(t, s.get("chaser_target_gap_m"), lambda g: g <= 0.0)),
+            "chaser_target_contact_s": chaser_target_contact_s(t, s, self.events),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -159,6 +157,28 @@ def _min_or_none(values: np.ndarray | None) -> float | None:
         return None
     finite = values[np.isfinite(values)]
     return float(finite.min()) if finite.size else None
+
+
+def chaser_target_contact_s(t: np.ndarray, series: dict[str, np.ndarray],
+                            events: list[tuple[float, str]]) -> float | None:
+    """When the chaser first touched the target: the step event; else the step the series
+    carries (`chaser_target_contact_s`, what a recording holds); else, for a series without
+    that column, the first 0.05 s sample with a gap <= 0 (a touch between samples is missed)."""
+    event = next((time_s for time_s, what in events if what == "chaser_hits_target"), None)
+    if event is not None:
+        return event
+    carried = _first_finite(series.get("chaser_target_contact_s"))
+    if carried is not None:
+        return carried
+    return _first_time(t, series.get("chaser_target_gap_m"), lambda g: g <= 0.0)
+
+
+def _first_finite(values: np.ndarray | None) -> float | None:
+    """The first finite value of a series that is NaN until something happens, else None."""
+    if values is None:
+        return None
+    finite = values[np.isfinite(values)]
+    return float(finite[0]) if len(finite) else None
 
 
 def _first_time(t: np.ndarray, values: np.ndarray | None, condition) -> float | None:
@@ -239,6 +259,10 @@ class _Sampler:
         self.add("enclosure_fraction", cover)
         # how near the chaser is to the debris (negative: PyBullet has them in contact)
         self.add("chaser_target_gap_m", rigid.chaser_target_gap_m())
+        # the step they first touched (NaN before): carries the event, which can fall between
+        # two samples, into the series, the truth topic and so a recording's report
+        touched_s = sim.chaser_target_contact_time_s
+        self.add("chaser_target_contact_s", math.nan if touched_s is None else touched_s)
         self.add("contacts", sim.ct_out[6])
         self.add("contact_normal_force_n", sim.ct_out[7])
         for k, axis in enumerate("xyz"):
