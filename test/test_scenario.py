@@ -574,7 +574,11 @@ def test_capture_scenario_loads(name):
     assert s.net == NetParams()
     assert s.winch == Scenario().winch
     # the tether's density follows the thesis' mass ratio 0.7, not Table 3.1 (the YAML says why)
-    assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8)
+    # the thesis' mass ratio (1.88 g/m), and the layout that opens the net to the thesis'
+    # A/L^2 of about 0.6 at first contact (the deployments keep folded)
+    assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8,
+                                           initial_layout="partial",
+                                           partial_fold_fraction=0.375)
     assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]
     assert s.simulation.output_interval_s == 0.05
     # up to 8 substeps where a law pulls: the tether solve's stability limit (README: Model)

@@ -36,10 +36,14 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   damping_ratio: 0.1            # [-] tether damping ratio (assumption, not in the thesis)
   section_length_m: 0.1         # [m] length of one tether section: Table 3.1's l_sec
   perimeter_ring_count: 16      # [-] rings on the net perimeter; even, double gives each tether half
-  initial_layout: folded        # folded: the deployed route's length stowed with the net (slack);
+  # partial (0.375): the captures' layout, NOT the deployments' folded. The thesis does not say how
+  # its tether was stowed; it says the net is about 60 % open (A/L^2 0.6) when it first touches the
+  # target at 16.3 s (section 4.1.3, Fig 4.3). Nine launches at f = 0.3-0.45 gave medians 0.43-0.78 at
+  # 15.4-16.7 s; 0.375 gave 0.635 at 16.0 s, the nearest to both (folded: 0.93; README, capture section)
+  initial_layout: partial       # folded: the deployed route's length stowed with the net (slack);
                                 # threaded: laid unstretched through the stowed rings (README)
                                 # partial: partial_fold_fraction of the extra length stowed
-  partial_fold_fraction: 0.5    # [-] 0..1, used by the partial layout only (0 = threaded, 1 = folded)
+  partial_fold_fraction: 0.375  # [-] 0..1, used by the partial layout only (0 = threaded, 1 = folded)
 
 chaser:                         # chaser spacecraft, a cube (Table 3.1)
   side_length_m: 1.5            # [m] side of the cube
