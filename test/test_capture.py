@@ -108,6 +108,23 @@ def test_verdicts_on_scripted_series():
     v = evaluate_capture(slipped, 3.0, scenario, geometry)
     assert "at the least 30 % of the perimeter nodes were beyond it (t = 5.00 s)" in (
         v.closure.evidence)
+    # a closure that failed and ended closed says since when
+    back = dict(good, perimeter_far_side_min_m=np.array([-1, 0.5, -0.2, 1.5, 2.0, 2.0, 2.0]))
+    v = evaluate_capture(back, 3.0, scenario, geometry)
+    assert v.closure.passed is False and v.closure.time_s == 2.0
+    assert "beyond it again from t = 3.00 s to the end" in v.closure.evidence
+    assert "again" not in evaluate_capture(slipped, 3.0, scenario, geometry).closure.evidence
+    # contained means enclosed from some moment of the closure phase to the end: a net that
+    # lost the target for a while and closed round it again contains it from then on, and
+    # the evidence names the loss; one that is not enclosed at the end does not
+    regained = dict(good, enclosure_fraction=np.array([0.3, 0.92, 0.85, 0.91, 0.95, 0.96, 0.95]))
+    v = evaluate_capture(regained, 3.0, scenario, geometry)
+    assert v.containment.passed and v.containment.time_s == 3.0
+    assert "enclosed first at t = 1.0 s, down to 85% at t = 2.0 s" in v.containment.evidence
+    lost_at_end = dict(good, enclosure_fraction=np.array([0.3, 0.92, 0.85, 0.91, 0.95, 0.96,
+                                                          0.89]))
+    v = evaluate_capture(lost_at_end, 3.0, scenario, geometry)
+    assert v.containment.passed is False and v.containment.time_s == 6.0
     never = evaluate_capture(_series([0.9] * 3, [1] * 3, [0] * 3, [0.1] * 3), None, scenario,
                              geometry)
     assert never.first_contact.passed is False and never.closure.passed is None

@@ -13,7 +13,9 @@ The thesis states them qualitatively; here each is a verdict with the evidence t
 - containment: the target is inside the net when the net surrounds it: the fraction of
   directions from the target's centre of mass whose ray meets the net's surface (its mesh
   quads) is at least `ENCLOSED_FRACTION`. Contained: enclosed from some moment in the closure
-  phase to the end of the run. (A test on the mouth alone cannot tell a net wrapped right round
+  phase to the end of the run (the last unbroken enclosed stretch reaches the end; an earlier
+  loss that the net closed again over is named in the evidence; until 2026-12-18 evening the
+  code took the first enclosed moment instead, stricter than this definition). (A test on the mouth alone cannot tell a net wrapped right round
   the target, its perimeter drawn over the top by the diagonals, from one that slipped off.)
 """
 from __future__ import annotations
@@ -142,12 +144,19 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
         k_least = k0 + int(np.argmin(fraction[k0:]))
         share = (f"; at the least {100 * float(fraction[k_least]):.0f} % of the perimeter "
                  f"nodes were beyond it (t = {t[k_least]:.2f} s)")
+    # a failed closure may still end closed: since when the whole perimeter is beyond again
+    again = ""
+    near = np.nonzero(h_phase <= 0.0)[0]
+    if len(near) and near[-1] + 1 < len(h_phase):
+        k_again = k0 + int(near[-1]) + 1
+        again = (f"; the whole perimeter is beyond it again from t = {t[k_again]:.2f} s to the "
+                 f"end")
     closure = Verdict(
         h_worst > 0.0, float(t[k_worst]),
         f"closure phase from t = {t0:.2f} s; lowest perimeter node {h_worst:+.3f} m beyond the "
         f"target's centre plane at t = {t[k_worst]:.2f} s"
         + (" (on the near side: the perimeter came back over the target)" if h_worst <= 0
-           else "") + share)
+           else "") + share + again)
 
     # slip-off: the area grows again after it started to close
     rise = scenario.metrics.slip_area_increase
@@ -185,18 +194,28 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
                               f"{cover[idx].max():.0%} of directions from its centre meet the "
                               f"net (needs {ENCLOSED_FRACTION:.0%})")
         else:
+            # the last unbroken stretch of enclosed samples; contained if it runs to the end
             first = int(np.argmax(enclosed))
-            if enclosed[first:].all():
-                kc = idx[first]
+            breaks = np.nonzero(~enclosed)[0]
+            last_start = int(breaks[-1]) + 1 if len(breaks) else 0
+            if last_start < len(enclosed):
+                kc = idx[last_start]
+                earlier = ""
+                if last_start > first:       # enclosed before, lost it, and closed round it again
+                    k_dip = idx[first + int(np.argmin(cover[idx[first:last_start]]))]
+                    earlier = (f"; enclosed first at t = {t[idx[first]]:.1f} s, down to "
+                               f"{cover[k_dip]:.0%} at t = {t[k_dip]:.1f} s before that")
                 contain = Verdict(True, float(t[kc]),
                                   f"enclosed from t = {t[kc]:.1f} s to the end "
-                                  f"(t = {t[-1]:.1f} s): {cover[idx[first:]].min():.0%} of "
+                                  f"(t = {t[-1]:.1f} s): {cover[idx[last_start:]].min():.0%} of "
                                   f"directions from the target's centre meet the net at the "
-                                  f"least (needs {ENCLOSED_FRACTION:.0%})")
+                                  f"least (needs {ENCLOSED_FRACTION:.0%})" + earlier)
             else:
-                k_lost = idx[first + int(np.argmin(enclosed[first:]))]
+                # not enclosed at the end: the loss it did not recover from
+                k_lost = idx[int(np.nonzero(enclosed)[0][-1]) + 1]
                 contain = Verdict(False, float(t[k_lost]),
                                   f"enclosed at t = {t[idx[first]]:.1f} s but only "
                                   f"{cover[k_lost]:.0%} of directions meet the net at "
-                                  f"t = {t[k_lost]:.1f} s (needs {ENCLOSED_FRACTION:.0%})")
+                                  f"t = {t[k_lost]:.1f} s, and {cover[idx[-1]]:.0%} at the "
+                                  f"end (needs {ENCLOSED_FRACTION:.0%})")
     return CaptureVerdicts(contact, closure, slip, contain)
