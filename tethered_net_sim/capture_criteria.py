@@ -13,10 +13,11 @@ The thesis states them qualitatively; here each is a verdict with the evidence t
 - containment: the target is inside the net when the net surrounds it: the fraction of
   directions from the target's centre of mass whose ray meets the net's surface (its mesh
   quads) is at least `ENCLOSED_FRACTION`. Contained: enclosed from some moment in the closure
-  phase to the end of the run (the last unbroken enclosed stretch reaches the end; an earlier
-  loss that the net closed again over is named in the evidence; until 2026-12-18 evening the
-  code took the first enclosed moment instead, stricter than this definition). (A test on the mouth alone cannot tell a net wrapped right round
-  the target, its perimeter drawn over the top by the diagonals, from one that slipped off.)
+  phase to the end of the run: the last unbroken enclosed stretch reaches the end, and an
+  earlier loss the net closed round the target again after is named in the evidence (until
+  2026-12-18 evening the code counted from the first enclosed moment, stricter than this).
+  (A test on the mouth alone cannot tell a net wrapped right round the target, its perimeter
+  drawn over the top by the diagonals, from one that slipped off.)
 """
 from __future__ import annotations
 

@@ -40,7 +40,8 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   # partial (0.375): the captures' layout, NOT the deployments' folded. The thesis does not say how
   # its tether was stowed; it says the net is about 60 % open (A/L^2 0.6) when it first touches the
   # target at 16.3 s (section 4.1.3, Fig 4.3). Nine launches at f = 0.3-0.45 gave medians 0.43-0.78 at
-  # 15.4-16.7 s; 0.375 gave 0.635 at 16.0 s, the nearest to both (folded: 0.93; README, capture section)
+  # 15.4-16.7 s; 0.375 gave 0.635 at 16.0 s, the nearest to both (folded: 0.93). That is with the
+  # solver as shipped: at a fixed 4-8 substeps the same net arrives 0.47-0.49 open (README, capture)
   initial_layout: partial       # folded: the deployed route's length stowed with the net (slack);
                                 # threaded: laid unstretched through the stowed rings (README)
                                 # partial: partial_fold_fraction of the extra length stowed
