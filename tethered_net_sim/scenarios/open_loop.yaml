@@ -1,7 +1,8 @@
 # Capture scenario, open loop winch control (thesis section 4.2, Fig 4.4): free deployment,
 # controlled spooling-out from 15 s, closure from 24 s, winch locked at 57 s.
 #
-# Every key below is written out with its default; any of them may be left out.
+# Every key below is written out. A key left out takes the built-in default, which for the
+# tether's density and stowed layout and for the substep settings is not the value here.
 # Units are in the key names. All capture scenarios use the double tether-actuated closing
 # mechanism; the initial conditions are Table 4.1 (= Table 3.2), the target is the thesis'
 # section 4.1.3. double.yaml explains the deployment sections.

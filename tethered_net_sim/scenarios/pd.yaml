@@ -1,7 +1,8 @@
 # Capture scenario, PD tension control (thesis section 4.3.1, Fig 4.5): the open loop lead-in
 # to 24 s, then 20 rad/s for 10 s, then PD control of the estimated tension from 34 s.
 #
-# Every key below is written out with its default; any of them may be left out.
+# Every key below is written out. A key left out takes the built-in default, which for the
+# tether's density and stowed layout and for the substep settings is not the value here.
 # Units are in the key names. All capture scenarios use the double tether-actuated closing
 # mechanism; the initial conditions are Table 4.1 (= Table 3.2), the target is the thesis'
 # section 4.1.3. double.yaml explains the deployment sections.
