@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .bag_reader import BagError, decode, open_bag, recorded_scenario
-from .capture import CaptureResult
+from .capture import CaptureResult, first_finite
 from .capture_criteria import evaluate_capture
 from .metrics import effective_period_s
 from .ros_interface import (TOPIC_CHASER_ODOM, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS,
@@ -164,9 +164,9 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     scenario, meta = recorded_scenario(bag)
     series = _series(bag)
     events, first_contact, recorded = _events_and_first_contact(bag)
-    touched = series.get("chaser_target_contact_s")      # absent from older recordings
-    if touched is not None and np.isfinite(touched).any():
-        events.append((float(touched[np.isfinite(touched)][0]), "chaser_hits_target"))
+    touched_s = first_finite(series.get("chaser_target_contact_s"))  # absent from older recordings
+    if touched_s is not None:
+        events.append((touched_s, "chaser_hits_target"))
         events.sort(key=lambda e: e[0])
     geometry = load_target_geometry(scenario.target.urdf_path()) \
         if scenario.target is not None else None

@@ -167,13 +167,13 @@ def chaser_target_contact_s(t: np.ndarray, series: dict[str, np.ndarray],
     event = next((time_s for time_s, what in events if what == "chaser_hits_target"), None)
     if event is not None:
         return event
-    carried = _first_finite(series.get("chaser_target_contact_s"))
+    carried = first_finite(series.get("chaser_target_contact_s"))
     if carried is not None:
         return carried
     return _first_time(t, series.get("chaser_target_gap_m"), lambda g: g <= 0.0)
 
 
-def _first_finite(values: np.ndarray | None) -> float | None:
+def first_finite(values: np.ndarray | None) -> float | None:
     """The first finite value of a series that is NaN until something happens, else None."""
     if values is None:
         return None
