@@ -11,6 +11,7 @@ from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_criteria import (ENCLOSED_FRACTION, enclosure_fraction,
                                                evaluate_capture, net_triangles)
 from tethered_net_sim.cli import main
+from tethered_net_sim.ensemble import member_scenarios
 from tethered_net_sim.scenario import load_scenario
 
 N = 23
@@ -138,32 +139,39 @@ def free_run():
 
 @pytest.mark.parametrize("layout", [
     "folded", pytest.param("shipped", marks=pytest.mark.xfail(
-        strict=True, reason="with the captures' partial layout the free drum overruns (5.4 m/s) "
-                            "and the main segment stays slack: the tension rises only 2-3 s "
-                            "after first contact (README: capture, thesis comparison)"))])
+        strict=True, reason="with the captures' partial layout the jump shows in 1 of 5 "
+                            "launches (x0.94-1.86; folded: 5 of 5 over x1.4): the net draws "
+                            "its tether taut through the rings while it opens and the impact "
+                            "adds little to it (README: capture, thesis comparison)"))])
 def test_free_tether_capture_shows_the_impact(free_run, layout):
     """The thesis (Fig 4.3): the net reaches the target at t = 16.3 s, seen as a jump in the
     tether tension and a drop in the spooling rate. Here: first contact within 1 s of that, and
-    the tension jumps. The tension level is the median over 3 s: the sampled maximum along a
-    100 m tether has isolated snap spikes (1-6 N, before and after contact), and one of them
-    decides a mean. The pay-out cannot drop: tension only ever speeds a frictionless free drum
-    up, so its rate never falls (to round-off) over the whole run, contact included (README:
-    the thesis' drop is not reproduced). The tension jump shows with the deployments' folded
-    layout, not with the partial one the captures ship."""
-    r = free_run if layout == "shipped" else run_capture(
-        load_scenario("free", {"tether.initial_layout": "folded"}), duration_s=21.0)
-    tc = r.first_contact_time_s
-    assert tc is not None and abs(tc - 16.3) < 1.0
-    assert r.verdicts.first_contact.passed
-    s = r.series
-    t = s["time_s"]
-    rate = s["tether_rate_m_s"]
-    assert rate.max() > 2.0                             # it did pay out
-    assert np.diff(rate).min() > -1e-9 * rate.max()
-    before = (t > tc - 3) & (t <= tc)
-    after = (t > tc) & (t <= tc + 3)
-    tension = s["tether_max_tension_n"]
-    assert np.median(tension[after]) > 1.5 * np.median(tension[before])
+    the tension jumps, in at least two of three launches 1e-9 apart (one launch is one sample
+    of a chaotic arrival: README, convergence). The tension level is the median over 3 s: the
+    sampled maximum along a 100 m tether has isolated snap spikes (1-6 N, before and after
+    contact), and one of them decides a mean. The pay-out cannot drop: tension only ever speeds
+    a frictionless free drum up, so its rate never falls (to round-off) over the whole run,
+    contact included (README: the thesis' drop is not reproduced). The jump shows with the
+    deployments' folded layout, not with the partial one the captures ship."""
+    base = load_scenario("free", {"tether.initial_layout": "folded"} if layout == "folded"
+                         else None)
+    jumps = []
+    for change, member in member_scenarios(base, 3, 1e-9):
+        r = (free_run if layout == "shipped" and change == 0.0
+             else run_capture(member, duration_s=21.0))
+        tc = r.first_contact_time_s
+        assert tc is not None and abs(tc - 16.3) < 1.0
+        assert r.verdicts.first_contact.passed
+        s = r.series
+        t = s["time_s"]
+        rate = s["tether_rate_m_s"]
+        assert rate.max() > 2.0                             # it did pay out
+        assert np.diff(rate).min() > -1e-9 * rate.max()
+        before = (t > tc - 3) & (t <= tc)
+        after = (t > tc) & (t <= tc + 3)
+        tension = s["tether_max_tension_n"]
+        jumps.append(np.median(tension[after]) / np.median(tension[before]))
+    assert sum(j > 1.5 for j in jumps) >= 2, f"tension after / before contact: {jumps}"
 
 
 def test_the_free_capture_takes_its_snapshots(free_run):

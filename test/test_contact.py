@@ -333,3 +333,23 @@ def test_chaser_drawn_onto_the_target_stops_at_it():
         # the chaser no longer closes on the target
         assert rigid.velocity_m_s[1] - rigid.target_velocity_m_s[1] < 1e-3
         assert sim.energy_j()["total"] < e0
+
+
+def test_the_free_flight_takes_its_own_iterations_until_first_contact():
+    """`simulation.iterations_before_contact` sets the solve until the step of first contact
+    and `iterations` from the next step on; and it is a real change to the physics."""
+    with _capture_sim(6.0, **{"simulation.iterations_before_contact": 3}) as sim:
+        assert sim.n_iterations == 3
+        while sim.first_contact_time_s is None:
+            sim.step()
+            assert sim.time_s < 6.0, "the net never reached the target"
+        assert sim.n_iterations == 1
+        contact_s = sim.first_contact_time_s
+    with _capture_sim(6.0, **{"simulation.iterations_before_contact": 1}) as plain:
+        assert plain.n_iterations == 1
+        plain.run(contact_s)
+        assert plain.state_digest() != sim.state_digest()
+    # iterations larger than the free flight's keep applying before contact too
+    with _capture_sim(1.0, **{"simulation.iterations": 2,
+                              "simulation.iterations_before_contact": 1}) as both:
+        assert both.n_iterations == 2

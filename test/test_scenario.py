@@ -83,6 +83,7 @@ THESIS_DEFAULTS = {
         "substep_rule": "fixed",
         "substep_tension_fraction": 0.5,
         "iterations": 1,
+        "iterations_before_contact": 1,
         "tension_active_set": "remove_and_add",
         "tension_add_rounds": 8,
         "tether_geometric_stiffness": "explicit",
@@ -578,7 +579,9 @@ def test_capture_scenario_loads(name):
     # A/L^2 of about 0.6 at first contact (the deployments keep folded)
     assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8,
                                            initial_layout="partial",
-                                           partial_fold_fraction=0.375)
+                                           partial_fold_fraction=0.475)
+    # the free flight converged: 4 iterations until first contact (README: capture)
+    assert s.simulation.iterations == 1 and s.simulation.iterations_before_contact == 4
     assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]
     assert s.simulation.output_interval_s == 0.05
     # up to 8 substeps where a law pulls: the tether solve's stability limit (README: Model)

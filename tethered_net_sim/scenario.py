@@ -395,6 +395,10 @@ class SimulationParams(_Validated):
     substep_rule: SubstepRule = "fixed"
     substep_tension_fraction: float = _param(0.5, gt=0.0, le=1.0)
     iterations: int = _param(1, ge=1)
+    # solver iterations per substep until the net first touches the target, if more than
+    # `iterations`: the free drum's pay-out through the rings while the net opens needs 2
+    # (README, capture: convergence of the opening); the contact phase keeps `iterations`
+    iterations_before_contact: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
     # how the tension-only tether solve picks its taut groups within an iteration.
     # remove_and_add: those that would push are taken out, and slack ones that the others'

@@ -38,15 +38,15 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   damping_ratio: 0.1            # [-] tether damping ratio (assumption, not in the thesis)
   section_length_m: 0.1         # [m] length of one tether section: Table 3.1's l_sec
   perimeter_ring_count: 16      # [-] rings on the net perimeter; even, double gives each tether half
-  # partial (0.375): the captures' layout, NOT the deployments' folded. The thesis does not say how
+  # partial (0.475): the captures' layout, NOT the deployments' folded. The thesis does not say how
   # its tether was stowed; it says the net is about 60 % open (A/L^2 0.6) when it first touches the
-  # target at 16.3 s (section 4.1.3, Fig 4.3). Nine launches at f = 0.3-0.45 gave medians 0.43-0.78 at
-  # 15.4-16.7 s; 0.375 gave 0.635 at 16.0 s, the nearest to both (folded: 0.93). That is with the
-  # solver as shipped: at a fixed 4-8 substeps the same net arrives 0.47-0.49 open (README, capture)
+  # target at 16.3 s (section 4.1.3, Fig 4.3). With the opening converged (4 iterations before
+  # contact), ten launches of the net without a target at f = 0.45-1 give A/L^2 0.39-0.91 at 16.3 s,
+  # and 0.475 gives 0.60-0.62; twenty launches of this run arrive 0.61 open at 15.98 s (README, capture)
   initial_layout: partial       # folded: the deployed route's length stowed with the net (slack);
                                 # threaded: laid unstretched through the stowed rings (README)
                                 # partial: partial_fold_fraction of the extra length stowed
-  partial_fold_fraction: 0.375  # [-] 0..1, used by the partial layout only (0 = threaded, 1 = folded)
+  partial_fold_fraction: 0.475  # [-] 0..1, used by the partial layout only (0 = threaded, 1 = folded)
 
 chaser:                         # chaser spacecraft, a cube (Table 3.1)
   side_length_m: 1.5            # [m] side of the cube
@@ -105,6 +105,8 @@ simulation:                     # integrator (simulator setting)
   substep_tension_fraction: 0.7 # [-] of the stability limit T*(n); here 1 substep up to 4.4 N, 2 up to 17.6 N, 3 up to 39.5 N, 8 above 215 N
                                 # (0.5 until 2026-12-18; README, Model: what 0.35, 0.5 and 0.7 give)
   iterations: 1                 # [-] solver iterations per substep
+  iterations_before_contact: 4  # [-] the same until the net first touches the target: the free drum's
+                                # pay-out through the rings needs 4 to converge (README, capture)
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
