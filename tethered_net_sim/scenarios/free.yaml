@@ -40,7 +40,7 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   # partial (0.475): the captures' layout, NOT the deployments' folded. The thesis does not say how
   # its tether was stowed; it says the net is about 60 % open (A/L^2 0.6) when it first touches the
   # target at 16.3 s (section 4.1.3, Fig 4.3). With the opening converged (4 iterations before
-  # contact), ten launches of the net without a target at f = 0.45-1 give A/L^2 0.39-0.91 at 16.3 s,
+  # contact), ten launches of the net without a target at f = 0.45-1 give A/L^2 0.41-0.91 at 16.3 s,
   # and 0.475 gives 0.60-0.62; twenty launches of this run arrive 0.61 open at 15.98 s (README, capture)
   initial_layout: partial       # folded: the deployed route's length stowed with the net (slack);
                                 # threaded: laid unstretched through the stowed rings (README)
