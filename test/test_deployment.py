@@ -226,6 +226,10 @@ def test_a_deployment_ensemble_samples_the_launch_and_keeps_member_zero_bit_for_
     assert summary["verdicts"] == {}
     assert "peak_area_ratio" in summary["figures"] and "tether0_max_tension_n" in summary["figures"]
     assert "plane_z_m" not in summary["figures"] and "wall_time_s" not in summary["figures"]
+    # the opening at the end of the run: the last sample's, never over the peak
+    assert plain.indices["area_ratio_at_end"] == plain.series["area_ratio"][-1]
+    assert plain.indices["area_ratio_at_end"] <= plain.indices["peak_area_ratio"]
+    assert "area_ratio_at_end" in summary["figures"]
 
 
 def test_cli_deploy_ensemble_writes_json_and_rejects_a_bad_spread(tmp_path, capsys):

@@ -24,6 +24,7 @@ TABLE_ROWS = [
     ("time_of_peak_s", "time of peak [s]"),
     ("distance_at_peak_m", "distance at peak [m]"),
     ("distance_at_end_m", "distance at end [m]"),
+    ("area_ratio_at_end", "A/L^2 at end [-]"),
     ("effective_period_s", "time with A/L^2 >= threshold [s]"),
     ("first_corner_near_plane_s", "corner mass within distance of plane [s]"),
     ("tether0_final_length_m", "L_t at end, tether 0 [m]"),

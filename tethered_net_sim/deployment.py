@@ -106,6 +106,8 @@ def deployment_indices(scenario: Scenario, series: dict[str, np.ndarray],
         "time_of_peak_s": float(t[k_peak]),
         "distance_at_peak_m": float(series["distance_m"][k_peak]),
         "distance_at_end_m": float(series["distance_m"][-1]),
+        # the opening at a chosen instant (--duration), e.g. the thesis' first contact
+        "area_ratio_at_end": float(area[-1]),
         "area_threshold": m.area_threshold,
         "effective_period_s": metrics.effective_period_s(t, area, m.area_threshold),
         "longest_period_above_threshold_s": metrics.longest_period_above_s(

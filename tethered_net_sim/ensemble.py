@@ -31,7 +31,7 @@ MAX_SPREAD = 1e-3
 #: the deployment indices an ensemble summarises (with every tether's length, tension and
 #: spool-rate index); the others are parameters, the same in every member
 DEPLOYMENT_FIGURES = ("peak_area_ratio", "time_of_peak_s", "distance_at_peak_m",
-                      "distance_at_end_m", "effective_period_s",
+                      "distance_at_end_m", "area_ratio_at_end", "effective_period_s",
                       "longest_period_above_threshold_s", "first_corner_near_plane_s")
 
 def launch_offsets(members: int, spread: float) -> list[float]:
