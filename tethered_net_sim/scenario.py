@@ -396,8 +396,9 @@ class SimulationParams(_Validated):
     substep_tension_fraction: float = _param(0.5, gt=0.0, le=1.0)
     iterations: int = _param(1, ge=1)
     # solver iterations per substep until the net first touches the target, if more than
-    # `iterations`: the free drum's pay-out through the rings while the net opens needs 2
-    # (README, capture: convergence of the opening); the contact phase keeps `iterations`
+    # `iterations`: the opening net drawing tether through the rings from the free drum
+    # needs 4 to converge (README, capture: the opening converges at 4 iterations); the
+    # contact phase keeps `iterations` (no target: the whole run is before contact)
     iterations_before_contact: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
     # how the tension-only tether solve picks its taut groups within an iteration.
