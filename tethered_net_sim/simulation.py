@@ -70,7 +70,6 @@ class Simulation:
         self.n_substeps = sim.substeps      # this step's count (the tension rule changes it)
         # iterations per substep: the free flight's until the net first touches the target
         self.n_iterations = max(sim.iterations, sim.iterations_before_contact)
-        self._iterations_after_contact = sim.iterations
         limit_n = transverse_stability_limit_n(scenario, substeps=1)
         self.substep_rule = SubstepRule(
             sim.substeps, adaptive=sim.substep_rule == "tension" and limit_n is not None,
@@ -345,7 +344,7 @@ class Simulation:
             self.target_angular_impulse_total_n_m_s += out[3:6]
             if self.first_contact_time_s is None and out[K.O_CONTACTS] > 0:
                 self.first_contact_time_s = (self.step_count + 1) * self.dt_s
-                self.n_iterations = self._iterations_after_contact
+                self.n_iterations = self.scenario.simulation.iterations
             rigid.step(force, pos, t_force, t_torque)
             if (self.chaser_target_contact_time_s is None
                     and rigid.chaser_target_gap_m(within_m=0.0) <= 0.0):
