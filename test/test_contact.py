@@ -335,6 +335,34 @@ def test_chaser_drawn_onto_the_target_stops_at_it():
         assert sim.energy_j()["total"] < e0
 
 
+def test_the_free_flight_takes_at_least_its_own_substeps_until_first_contact():
+    """`simulation.substeps_before_contact` is a floor on the substeps until the step of first
+    contact; from the next step on the scenario's own count decides (`free`: 1 substep); and
+    the floor is a real change to the physics."""
+    with _capture_sim(6.0, **{"simulation.substeps_before_contact": 3}) as sim:
+        while sim.first_contact_time_s is None:
+            sim.step()
+            assert sim.n_substeps == 3
+            assert sim.time_s < 6.0, "the net never reached the target"
+        contact_s = sim.first_contact_time_s
+        sim.step()
+        assert sim.n_substeps == sim.substep_rule.substeps_for(
+            K.peak_tension(sim.ent_tension, sim.ch_n))
+        assert sim.n_substeps < 3
+        steps = int(round(contact_s / sim.dt_s))
+        assert sim.substep_counts[3] == steps
+    with _capture_sim(6.0) as plain:
+        plain.run(contact_s)
+        assert plain.substep_counts[1] == steps          # every step at the scenario's 1
+        assert plain.state_digest() != sim.state_digest()
+    # a floor above the most the rule may take still holds before contact (no target: the
+    # whole run), and the counts have room for it
+    with Simulation(load_scenario("double", {"simulation.substeps_before_contact": 2}),
+                    0.01) as free:
+        free.run(0.01)
+        assert free.substep_counts[2] == 10
+
+
 def test_the_free_flight_takes_its_own_iterations_until_first_contact():
     """`simulation.iterations_before_contact` sets the solve until the step of first contact
     and `iterations` from the next step on; and it is a real change to the physics."""

@@ -84,6 +84,7 @@ THESIS_DEFAULTS = {
         "substep_tension_fraction": 0.5,
         "iterations": 1,
         "iterations_before_contact": 1,
+        "substeps_before_contact": 1,
         "tension_active_set": "remove_and_add",
         "tension_add_rounds": 8,
         "tether_geometric_stiffness": "explicit",

@@ -400,6 +400,10 @@ class SimulationParams(_Validated):
     # needs 4 to converge (README, capture: the opening converges at 4 iterations); the
     # contact phase keeps `iterations` (no target: the whole run is before contact)
     iterations_before_contact: int = _param(1, ge=1)
+    # the least substeps a step takes until the net first touches the target (1: no floor);
+    # the free drum's pay-out and the opening it allows move with the substeps while the
+    # tension rule would step that phase at 1 (README, capture: the opening in the substeps)
+    substeps_before_contact: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
     # how the tension-only tether solve picks its taut groups within an iteration.
     # remove_and_add: those that would push are taken out, and slack ones that the others'

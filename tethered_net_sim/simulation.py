@@ -75,8 +75,11 @@ class Simulation:
             sim.substeps, adaptive=sim.substep_rule == "tension" and limit_n is not None,
             limit_one_substep_n=limit_n if limit_n is not None else np.inf,
             tension_fraction=sim.substep_tension_fraction)
+        # the free flight's least count, until the net first touches the target
+        self.substeps_before_contact = sim.substeps_before_contact
         # steps taken at each substep count (index: count)
-        self.substep_counts = np.zeros(sim.substeps + 1, dtype=np.int64)
+        self.substep_counts = np.zeros(max(sim.substeps, sim.substeps_before_contact) + 1,
+                                       dtype=np.int64)
         self.winch_work_j = 0.0             # work the winch has done on the system so far
         self.net: NetModel = build_net(scenario)
         try:
@@ -288,11 +291,14 @@ class Simulation:
         self.rigid.set_station_keeping(enabled)
 
     def step(self) -> None:
-        if self.substep_rule.adaptive:
-            n = self.substep_rule.substeps_for(K.peak_tension(self.ent_tension, self.ch_n))
-            if n != self.n_substeps:
-                self.n_substeps = n
-                self._update_net_constants()
+        rule = self.substep_rule
+        n = (rule.substeps_for(K.peak_tension(self.ent_tension, self.ch_n)) if rule.adaptive
+             else rule.max_substeps)
+        if self.first_contact_time_s is None:
+            n = max(n, self.substeps_before_contact)
+        if n != self.n_substeps:
+            self.n_substeps = n
+            self._update_net_constants()
         self.substep_counts[self.n_substeps] += 1
         rigid = self.rigid
         pos, vel = rigid.anchor_state()

@@ -105,7 +105,10 @@ simulation:                     # integrator (simulator setting)
                                 # (0.5 until 2026-12-18; README, Model: what 0.35, 0.5 and 0.7 give)
   iterations: 1                 # [-] solver iterations per substep
   iterations_before_contact: 4  # [-] the same until the net first touches the target: the free drum's
-                                # pay-out through the rings needs 4 to converge (README, capture)
+                                # pay-out through the rings needs 4 to converge at 1 substep (README, capture)
+  substeps_before_contact: 1    # [-] the least substeps a step takes until then; 1: the tension rule's count.
+                                # The opening still moves with the substeps (8: 0.56 open, 8 m less paid out;
+                                # README, capture: the opening in the substeps)
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
   tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
