@@ -230,6 +230,25 @@ def test_invalid_values_name_key_and_reason(data, key_path, reason):
     assert info.value.key_path == key_path
 
 
+@pytest.mark.parametrize(
+    ("data", "key_path", "reason"),
+    [
+        ({"net": {"side_length_m": 1e9}}, "net", "1,000,000,001 nodes per side"),
+        ({"tether": {"section_length_m": 1e-6}}, "tether.section_length_m",
+         "tether particles for 20 s, over the 10,000,000"),
+    ],
+)
+def test_a_scenario_too_big_to_allocate_is_refused_up_front(data, key_path, reason):
+    """A mistyped size (a 1e9 m net, 1 um sections) would take the run's memory or hang it
+    building the net; the simulation refuses it first and names the key."""
+    from tethered_net_sim.simulation import Simulation
+
+    with pytest.raises(ScenarioError) as info:
+        Simulation(scenario_from_dict(data))
+    assert info.value.key_path == key_path
+    assert reason in str(info.value)
+
+
 def test_error_from_file_names_file(tmp_path):
     path = write(tmp_path, "winch:\n  mass_kg: -1.0\n")
     with pytest.raises(ScenarioError, match=r"case\.yaml: winch\.mass_kg: must be > 0, got -1\.0"):

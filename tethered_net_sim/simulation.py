@@ -8,6 +8,7 @@ conserves linear momentum exactly (to round-off): see test_physics.py.
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,9 @@ INSERT_FRACTION = 1.6
 # spool-out budget that sizes the particle pool: over twice the thesis' 5 m/s pay-out limit,
 # since a free drum can run faster
 POOL_SPOOL_RATE_M_S = 12.0
+# particle slots this simulator allocates at most (~300 bytes each: about 3 GB); a scenario
+# that needs more is refused up front rather than left to exhaust memory or hang
+MAX_PARTICLES = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,28 @@ def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray, every: int 
     return float(np.clip(-np.diff(dissipated), 0.0, None).sum())
 
 
+def _check_size(scenario: Scenario, duration_s: float) -> None:
+    """Refuse a scenario whose particles would not fit MAX_PARTICLES, naming the key that
+    sets their number (a mistyped mesh or section length would otherwise hang the run)."""
+    n = scenario.net.nodes_per_side
+    n_net = n * n + 4
+    if n_net > MAX_PARTICLES:
+        raise ScenarioError(
+            f"side_length_m / mesh_length_m gives {n:,} nodes per side, {n_net:,} particles, "
+            f"over the {MAX_PARTICLES:,} this simulator allocates", "net")
+    n_tethers = {"none": 0, "center": 1, "single": 1, "double": 2}[scenario.configuration]
+    side = scenario.net.side_length_m
+    # each tether: its stowed route (at most the perimeter, the diagonal and the drop to the
+    # net) and the pool it may pay out into
+    route_m = (4.0 + math.sqrt(2.0)) * side + scenario.initial_conditions.chaser_distance_m
+    per_tether = (route_m + duration_s * POOL_SPOOL_RATE_M_S) / scenario.tether.section_length_m
+    if n_net + n_tethers * per_tether > MAX_PARTICLES:
+        raise ScenarioError(
+            f"{scenario.tether.section_length_m!r} m sections make about "
+            f"{n_tethers * per_tether:,.0f} tether particles for {duration_s:g} s, over the "
+            f"{MAX_PARTICLES:,} this simulator allocates", "tether.section_length_m")
+
+
 class Simulation:
     """One tethered-net system, stepped at a fixed time step; deterministic."""
 
@@ -81,6 +107,8 @@ class Simulation:
         self.substep_counts = np.zeros(max(sim.substeps, sim.substeps_before_contact) + 1,
                                        dtype=np.int64)
         self.winch_work_j = 0.0             # work the winch has done on the system so far
+        duration = duration_hint_s if duration_hint_s is not None else sim.duration_s
+        _check_size(scenario, duration)
         self.net: NetModel = build_net(scenario)
         try:
             self.routes = tether_routes(scenario.configuration, self.net,
@@ -109,7 +137,6 @@ class Simulation:
         self.layouts = layouts
         n_tethers = len(layouts)
         self.n_tethers = n_tethers
-        duration = duration_hint_s if duration_hint_s is not None else sim.duration_s
         spare = int(np.ceil(duration * POOL_SPOOL_RATE_M_S / section)) + 16
         capacity = next_index + spare * n_tethers
         self.first_tether_particle = n_net + n_tethers
