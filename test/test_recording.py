@@ -360,3 +360,63 @@ def test_the_report_has_the_step_the_chaser_touched_the_target(tmp_path):
     assert summary["figures"]["chaser_target_contact_s"] == pytest.approx(0.001)
     assert [t for t, label in summary["events"] if label == "chaser_hits_target"] == \
         [pytest.approx(0.001)]
+
+
+def _copy_without(src: Path, dst: Path, topic: str) -> None:
+    """The recording with one topic left out (as `ros2 bag record` of the others would give,
+    or a recording cut before the end leaves the verdicts out), metadata kept."""
+    from mcap.writer import Writer
+
+    with src.open("rb") as fin, dst.open("wb") as fout:
+        reader = make_reader(fin)
+        header = reader.get_header()
+        writer = Writer(fout)
+        writer.start(profile=header.profile, library=header.library)
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, record.metadata)
+        schemas, channels = {}, {}
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            if channel.topic == topic:
+                continue
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                            schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id],
+                    channel.metadata)
+            writer.add_message(channels[channel.id], message.log_time, message.data,
+                               message.publish_time, message.sequence)
+        writer.finish()
+
+
+def test_a_recording_without_the_verdicts_takes_first_contact_from_its_samples(tmp_path):
+    """The published first contact comes at the end of a run; a recording without it (cut
+    short, or recorded without /truth/capture/verdicts) must not report that the net never
+    touched the target. The report takes the first 0.05 s sample that holds a contact and
+    says so. Here the net strikes a target put 2.5 m in front of it head-on and stays on it,
+    so that sample is the first one after the run's own first contact (at most 0.05 s
+    later)."""
+    probe = load_scenario("free")
+    from tethered_net_sim.simulation import Simulation
+    with Simulation(probe, 0.01) as sim:
+        chaser0 = sim.rigid.position_m
+    scenario = load_scenario("free", {
+        "target.position_m": [chaser0[0], chaser0[1], chaser0[2] - 4.5 - 1.95],
+        "simulation.duration_s": 1.5, "name": "strike"})
+    bag = tmp_path / "strike.mcap"
+    run = run_graph(scenario, tmp_path / "graph", bag_path=bag)
+    true_s = run.report["verdicts"]["first_contact"]["time_s"]
+    assert 0.5 < true_s < 1.4
+    full = bag_report(bag, tmp_path / "full", plots=False)
+    assert full["verdicts"]["first_contact"]["time_s"] == true_s
+    cut = tmp_path / "cut.mcap"
+    _copy_without(bag, cut, "/truth/capture/verdicts")
+    summary = bag_report(cut, tmp_path / "cut", plots=False)
+    assert summary["recorded_verdicts"] == {}
+    contact = summary["verdicts"]["first_contact"]
+    assert contact["passed"] is True
+    assert true_s <= contact["time_s"] <= true_s + 0.05 + 1e-9
+    assert "no published verdicts" in contact["evidence"]
+    assert [t for t, label in summary["events"] if label == "first_contact"] == \
+        [contact["time_s"]]

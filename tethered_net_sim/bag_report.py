@@ -11,6 +11,7 @@ the ones the physics node published at the end of the run.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -19,7 +20,7 @@ import numpy as np
 
 from .bag_reader import BagError, decode, open_bag, recorded_scenario
 from .capture import CaptureResult, first_finite
-from .capture_criteria import evaluate_capture
+from .capture_criteria import Verdict, evaluate_capture
 from .metrics import effective_period_s
 from .ros_interface import (TOPIC_CHASER_ODOM, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS,
                             TOPIC_TETHER_STATE, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_VERDICTS,
@@ -158,6 +159,31 @@ def _plot_deployment(series: dict, path: Path) -> Path:
     return path
 
 
+def _first_sampled_contact_s(series: dict[str, np.ndarray]) -> float | None:
+    contacts = series.get("contacts")
+    if contacts is None:
+        return None
+    touching = np.flatnonzero(np.nan_to_num(contacts) > 0)
+    return float(series["time_s"][touching[0]]) if touching.size else None
+
+
+def _sampled_contact_verdict(first_s: float | None, series: dict[str, np.ndarray]) -> Verdict:
+    """The first-contact verdict of a recording without the published verdicts, from the
+    samples' contact counts: it says so, and how coarse it is."""
+    t = series["time_s"]
+    step = float(np.median(np.diff(t))) if t.size > 1 else float("nan")
+    why = "the recording has no published verdicts"
+    if "contacts" not in series:
+        return Verdict(None, None, f"not known: {why}, and its samples hold no contact count")
+    if first_s is None:
+        return Verdict(False, None, f"no sample up to t = {t[-1]:.2f} s holds a contact ({why}; "
+                                    f"a contact shorter than the {step:.3g} s between samples "
+                                    "would not show)")
+    return Verdict(True, first_s, f"first sample with a contact at t = {first_s:.2f} s ({why}; "
+                                  f"the samples are {step:.3g} s apart, so a shorter touch may "
+                                  "have come earlier)")
+
+
 def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) -> dict:
     """Write the report of a recording to ``out_dir``; returns what summary.json holds."""
     bag = open_bag(bag_path)
@@ -170,7 +196,18 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
         events.sort(key=lambda e: e[0])
     geometry = load_target_geometry(scenario.target.urdf_path()) \
         if scenario.target is not None else None
+    sampled_contact = first_contact is None and not recorded
+    if sampled_contact:
+        # no verdicts message (a recording cut short before the end): the first sample that
+        # holds a contact is the best the series can say (a touch between samples is missed)
+        first_contact = _first_sampled_contact_s(series)
+        if first_contact is not None:
+            events.append((first_contact, "first_contact"))
+            events.sort(key=lambda e: e[0])
     verdicts = evaluate_capture(series, first_contact, scenario, geometry)
+    if sampled_contact:
+        verdicts = dataclasses.replace(verdicts, first_contact=_sampled_contact_verdict(
+            first_contact, series))
     result = CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
                            snapshots=[], first_contact_time_s=first_contact,
                            target_geometry=geometry)
