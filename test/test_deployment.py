@@ -183,19 +183,19 @@ def test_single_stays_far_below_double(thesis_runs):
             < 0.5 * thesis_runs["double"].indices["peak_area_ratio"])
 
 
-def test_threaded_through_its_rings_single_stays_closed_while_double_opens():
-    """The thesis' direction, with the tether threaded along the stowed route (every metre the
-    opening net needs drawn from the winch through the rings) and a light tether (0.19 g/m):
-    single stays under 0.2 and under half of double. Five launches of each (README,
-    deployment) give single 0.077-0.145 and double 0.366-0.672, so one launch has a margin
-    of 0.05 on the first bound and of 0.04 on the second at the worst pairing. Double's 0.8
-    is not reached (the xfail above)."""
-    overrides = {"tether.initial_layout": "threaded", "simulation.substeps": 4,
-                 "tether.density_kg_m3": 14.98}
-    peak = {name: run_deployment(load_scenario(name, overrides)).indices["peak_area_ratio"]
-            for name in ("single", "double")}
-    assert peak["single"] < 0.2
-    assert peak["single"] < 0.5 * peak["double"]
+def test_threaded_through_its_rings_neither_net_opens():
+    """With the tether laid unstretched along the stowed route, every metre the opening net
+    needs is drawn from the winch through the rings against the tether's tension, and with
+    Table 3.1's tether neither net opens: single and double peak at 0.010-0.022 at every
+    substep count from 1 to 256 (README: deployment, the threaded openings are not converged
+    in the substeps). The bound 0.1 is half of the thesis' "below 0.2" for a net that failed
+    to open. So the threaded layout does not give the thesis' double at 0.8 either. (With
+    lighter tethers double opened to 0.3-0.7 at 1-8 substeps, single staying shut, which
+    looked like the thesis' direction; at 64 substeps double stays under 0.1 as well, so that
+    opening was the solver's, and this test no longer asserts it.)"""
+    for name in ("single", "double"):
+        peak = run_deployment(load_scenario(name, {"tether.initial_layout": "threaded"}))
+        assert peak.indices["peak_area_ratio"] < 0.1, name
 
 
 def test_cli_deploy_prints_json_and_writes_outputs(tmp_path, capsys):
