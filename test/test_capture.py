@@ -412,3 +412,57 @@ def test_capture_all_ends_with_the_scenarios_side_by_side(tmp_path, capsys):
                     *CAPTURE_SWEEP_FIGURES]
     assert [row[0] for row in rows] == list(CAPTURE_SCENARIOS)
     assert all(row[1] == "no" and row[2] == "n/a" for row in rows)   # 0.2 s: no contact yet
+
+
+# ------------------------------------------------------------- the thesis' 120 s captures
+@pytest.fixture(scope="module")
+def station_keeping_run():
+    return run_capture(load_scenario("gain_scheduled_station_keeping"))
+
+
+def test_station_keeping_holds_the_spooling_limits_and_then_the_tether_length(
+        station_keeping_run):
+    """Thesis 4.3.2 (Fig 4.8): with the chaser held, the gain-scheduled law keeps the spooling
+    rate inside section 4.2.2's limits (5 m/s out, 2 m/s in; the law clamps its command, and
+    the measured rate takes the tether's stretch too, hence 1 %) and, once the last rule
+    (L_t < 33 m) drops T_ref, holds L_t roughly constant (thesis: about 33 m). Roughly: L_t
+    moves at under 0.1 m/s on average from then to the end, a twentieth of the reel-in limit
+    (shipped: 33.0 to 30.9 m over 45 s, 0.05 m/s). And the chaser is held once it has dropped
+    0.25 m: it moves no further."""
+    r = station_keeping_run
+    f = r.figures()
+    assert f["spool_rate_max_out_m_s"] <= 5.0 * 1.01
+    assert f["spool_rate_max_in_m_s"] <= 2.0 * 1.01
+    stages = [t for t, label in r.events if label.startswith("gain_stage:")]
+    held = [t for t, label in r.events if label == "station_keeping:on"]
+    assert len(stages) == 3 and held
+    s = r.series
+    t = s["time_s"]
+    after = t >= stages[-1]
+    lt = s["tether_length_max_m"][after]
+    assert abs(lt[-1] - lt[0]) / (t[after][-1] - t[after][0]) < 0.1
+    assert 28.0 < lt[-1] < 38.0                       # about the thesis' 33 m
+    z = s["chaser_z_m"][t >= held[0] + 0.1]
+    assert -0.30 < f["chaser_dz_m"] < -0.25 and np.ptp(z) < 1e-6
+
+
+@pytest.mark.xfail(strict=True, reason="closure is not reproduced: the reel-in swings the corner "
+                   "rings back over the target (README: capture, issue #3)")
+def test_station_keeping_ends_in_closure_and_containment(station_keeping_run):
+    """Issue #3 / thesis Fig 4.8: the gain-scheduled law with station keeping closes the net
+    round the target (the perimeter stays beyond it for the whole closure phase) and contains
+    it to the end of the 120 s."""
+    v = station_keeping_run.verdicts
+    assert v.first_contact.passed
+    assert v.closure.passed and not v.slip_off.passed
+    assert v.containment.passed
+
+
+def test_without_station_keeping_the_chaser_is_drawn_towards_the_target():
+    """Thesis 4.3.2: without station keeping the gain-scheduled law's tension draws the free
+    chaser towards the target, by 7.74 m over 120 s in the thesis (ours: -7.40 m as shipped,
+    -4.1 to -11.7 m over five launches 1e-9 apart). The claim tested is the direction and the
+    order of magnitude, which every launch shows: more than 2 m and less than 20 m towards the
+    target (the drift is not robust to the launch; README, convergence)."""
+    r = run_capture(load_scenario("gain_scheduled"))
+    assert -20.0 < r.figures()["chaser_dz_m"] < -2.0
