@@ -64,19 +64,21 @@ def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray, every: int 
     return float(np.clip(-np.diff(dissipated), 0.0, None).sum())
 
 
-def _check_size(scenario: Scenario, duration_s: float) -> None:
-    """Refuse a scenario whose particles would not fit MAX_PARTICLES, naming the key that
-    sets their number (a mistyped mesh or section length would otherwise hang the run)."""
+def _check_net_size(scenario: Scenario) -> None:
+    """Refuse a net whose particles would not fit MAX_PARTICLES (a mistyped side or mesh
+    length would otherwise exhaust the memory or hang while the net is built)."""
     n = scenario.net.nodes_per_side
-    n_net = n * n + 4
-    if n_net > MAX_PARTICLES:
+    if n * n + 4 > MAX_PARTICLES:
         raise ScenarioError(
-            f"side_length_m / mesh_length_m gives {n:,} nodes per side, {n_net:,} particles, "
-            f"over the {MAX_PARTICLES:,} this simulator allocates", "net")
-    n_tethers = {"none": 0, "center": 1, "single": 1, "double": 2}[scenario.configuration]
+            f"side_length_m / mesh_length_m gives {n:,} nodes per side, {n * n + 4:,} "
+            f"particles, over the {MAX_PARTICLES:,} this simulator allocates", "net")
+
+
+def _check_tether_size(scenario: Scenario, n_net: int, n_tethers: int,
+                       duration_s: float) -> None:
+    """The same for the tethers' sections: each tether's stowed route (at most the perimeter,
+    the diagonal and the drop to the net) and the pool it may pay out into."""
     side = scenario.net.side_length_m
-    # each tether: its stowed route (at most the perimeter, the diagonal and the drop to the
-    # net) and the pool it may pay out into
     route_m = (4.0 + math.sqrt(2.0)) * side + scenario.initial_conditions.chaser_distance_m
     per_tether = (route_m + duration_s * POOL_SPOOL_RATE_M_S) / scenario.tether.section_length_m
     if n_net + n_tethers * per_tether > MAX_PARTICLES:
@@ -108,13 +110,14 @@ class Simulation:
                                        dtype=np.int64)
         self.winch_work_j = 0.0             # work the winch has done on the system so far
         duration = duration_hint_s if duration_hint_s is not None else sim.duration_s
-        _check_size(scenario, duration)
+        _check_net_size(scenario)
         self.net: NetModel = build_net(scenario)
         try:
             self.routes = tether_routes(scenario.configuration, self.net,
                                         scenario.tether.perimeter_ring_count)
         except ValueError as exc:
             raise ScenarioError(str(exc), "tether.perimeter_ring_count") from None
+        _check_tether_size(scenario, self.net.n_particles, len(self.routes), duration)
         self.rigid = RigidWorld(scenario)
         anchor = np.array(self.rigid.anchor_state()[0])
 
