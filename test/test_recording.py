@@ -394,9 +394,9 @@ def test_a_recording_without_the_verdicts_takes_first_contact_from_its_samples(t
     """The published first contact comes at the end of a run; a recording without it (cut
     short, or recorded without /truth/capture/verdicts) must not report that the net never
     touched the target. The report takes the first 0.05 s sample that holds a contact and
-    says so. Here the net strikes a target put 2.5 m in front of it head-on and stays on it,
-    so that sample is the first one after the run's own first contact (at most 0.05 s
-    later)."""
+    says so. Here the net strikes a target whose surface is 1.75 m in front of the stowed net
+    head-on and stays on it, so that sample is the first one after the run's own first
+    contact (at most 0.05 s later)."""
     probe = load_scenario("free")
     from tethered_net_sim.simulation import Simulation
     with Simulation(probe, 0.01) as sim:
