@@ -339,16 +339,20 @@ def test_a_foreign_rosbag2_mcap_plays_and_reports_say_what_is_missing(tmp_path):
     assert [m.data for m in got] == [f"hello {i}" for i in range(20)]
 
 
+def _free_chaser_start():
+    """Where the `free` scenario's chaser starts, and its half side: where tests put a
+    target relative to it."""
+    from tethered_net_sim.simulation import Simulation
+    with Simulation(load_scenario("free"), 0.01) as sim:
+        return sim.rigid.position_m, sim.rigid.chaser_half_side_m
+
+
 def test_the_report_has_the_step_the_chaser_touched_the_target(tmp_path):
     """The touch is carried in the recording (the truth row's `chaser_target_contact_s`), so
     the report gives the step of the event, as the live run does, not the first 0.05 s sample
     that shows the gap closed: with the target overlapping the chaser by 5 mm from the start,
     the sample at t = 0 already shows it, the event is the first step's end, 0.001 s."""
-    probe = load_scenario("free")
-    from tethered_net_sim.simulation import Simulation
-    with Simulation(probe, 0.01) as sim:
-        chaser0 = sim.rigid.position_m
-        half = sim.rigid.chaser_half_side_m
+    chaser0, half = _free_chaser_start()
     target = [chaser0[0], chaser0[1] + half + 1.95 - 0.005, chaser0[2]]
     scenario = load_scenario("free", {"target.position_m": target,
                                       "target.orientation_rpy_deg": [0.0, 0.0, 90.0],
@@ -397,10 +401,7 @@ def test_a_recording_without_the_verdicts_takes_first_contact_from_its_samples(t
     says so. Here the net strikes a target whose surface is 1.75 m in front of the stowed net
     head-on and stays on it, so that sample is the first one after the run's own first
     contact (at most 0.05 s later)."""
-    probe = load_scenario("free")
-    from tethered_net_sim.simulation import Simulation
-    with Simulation(probe, 0.01) as sim:
-        chaser0 = sim.rigid.position_m
+    chaser0, _ = _free_chaser_start()
     scenario = load_scenario("free", {
         "target.position_m": [chaser0[0], chaser0[1], chaser0[2] - 4.5 - 1.95],
         "simulation.duration_s": 1.5, "name": "strike"})

@@ -193,9 +193,6 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     touched_s = first_finite(series.get("chaser_target_contact_s"))  # absent from older recordings
     if touched_s is not None:
         events.append((touched_s, "chaser_hits_target"))
-        events.sort(key=lambda e: e[0])
-    geometry = load_target_geometry(scenario.target.urdf_path()) \
-        if scenario.target is not None else None
     sampled_contact = first_contact is None and not recorded
     if sampled_contact:
         # no verdicts message (a recording cut short before the end): the first sample that
@@ -203,7 +200,9 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
         first_contact = _first_sampled_contact_s(series)
         if first_contact is not None:
             events.append((first_contact, "first_contact"))
-            events.sort(key=lambda e: e[0])
+    events.sort(key=lambda e: e[0])
+    geometry = load_target_geometry(scenario.target.urdf_path()) \
+        if scenario.target is not None else None
     verdicts = evaluate_capture(series, first_contact, scenario, geometry)
     if sampled_contact:
         verdicts = dataclasses.replace(verdicts, first_contact=_sampled_contact_verdict(

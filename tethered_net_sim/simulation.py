@@ -64,6 +64,11 @@ def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray, every: int 
     return float(np.clip(-np.diff(dissipated), 0.0, None).sum())
 
 
+def _pool_sections(duration_s: float, section_m: float) -> int:
+    """Particle slots a tether's pay-out may need over the run (at POOL_SPOOL_RATE_M_S)."""
+    return int(np.ceil(duration_s * POOL_SPOOL_RATE_M_S / section_m)) + 16
+
+
 def _check_net_size(scenario: Scenario) -> None:
     """Refuse a net whose particles would not fit MAX_PARTICLES (a mistyped side or mesh
     length would otherwise exhaust the memory or hang while the net is built)."""
@@ -80,10 +85,11 @@ def _check_tether_size(scenario: Scenario, n_net: int, n_tethers: int,
     the diagonal and the drop to the net) and the pool it may pay out into."""
     side = scenario.net.side_length_m
     route_m = (4.0 + math.sqrt(2.0)) * side + scenario.initial_conditions.chaser_distance_m
-    per_tether = (route_m + duration_s * POOL_SPOOL_RATE_M_S) / scenario.tether.section_length_m
+    section_m = scenario.tether.section_length_m
+    per_tether = route_m / section_m + _pool_sections(duration_s, section_m)
     if n_net + n_tethers * per_tether > MAX_PARTICLES:
         raise ScenarioError(
-            f"{scenario.tether.section_length_m!r} m sections make about "
+            f"{section_m!r} m sections make about "
             f"{n_tethers * per_tether:,.0f} tether particles for {duration_s:g} s, over the "
             f"{MAX_PARTICLES:,} this simulator allocates", "tether.section_length_m")
 
@@ -140,7 +146,7 @@ class Simulation:
         self.layouts = layouts
         n_tethers = len(layouts)
         self.n_tethers = n_tethers
-        spare = int(np.ceil(duration * POOL_SPOOL_RATE_M_S / section)) + 16
+        spare = _pool_sections(duration, section)
         capacity = next_index + spare * n_tethers
         self.first_tether_particle = n_net + n_tethers
 
