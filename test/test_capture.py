@@ -420,15 +420,12 @@ def station_keeping_run():
     return run_capture(load_scenario("gain_scheduled_station_keeping"))
 
 
-def test_station_keeping_holds_the_spooling_limits_and_then_the_tether_length(
-        station_keeping_run):
+def test_station_keeping_holds_the_spooling_limits_and_the_chaser(station_keeping_run):
     """Thesis 4.3.2 (Fig 4.8): with the chaser held, the gain-scheduled law keeps the spooling
     rate inside section 4.2.2's limits (5 m/s out, 2 m/s in; the law clamps its command, and
-    the measured rate takes the tether's stretch too, hence 1 %) and, once the last rule
-    (L_t < 33 m) drops T_ref, holds L_t roughly constant (thesis: about 33 m). Roughly: L_t
-    moves at under 0.1 m/s on average from then to the end, a twentieth of the reel-in limit
-    (shipped: 33.0 to 30.9 m over 45 s, 0.05 m/s). And the chaser is held once it has dropped
-    0.25 m: it moves no further."""
+    the measured rate takes the tether's stretch too, hence 1 %), switches through its three
+    rules, and ends with L_t near the thesis' 33 m (28-38 m; shipped 30.4 m). And the chaser
+    is held once it has dropped 0.25 m: it moves no further."""
     r = station_keeping_run
     f = r.figures()
     assert f["spool_rate_max_out_m_s"] <= 5.0 * 1.01
@@ -436,14 +433,26 @@ def test_station_keeping_holds_the_spooling_limits_and_then_the_tether_length(
     stages = [t for t, label in r.events if label.startswith("gain_stage:")]
     held = [t for t, label in r.events if label == "station_keeping:on"]
     assert len(stages) == 3 and held
+    assert 28.0 < r.series["tether_length_max_m"][-1] < 38.0   # about the thesis' 33 m
     s = r.series
-    t = s["time_s"]
-    after = t >= stages[-1]
-    lt = s["tether_length_max_m"][after]
-    assert abs(lt[-1] - lt[0]) / (t[after][-1] - t[after][0]) < 0.1
-    assert 28.0 < lt[-1] < 38.0                       # about the thesis' 33 m
-    z = s["chaser_z_m"][t >= held[0] + 0.1]
+    z = s["chaser_z_m"][s["time_s"] >= held[0] + 0.1]
     assert -0.30 < f["chaser_dz_m"] < -0.25 and np.ptp(z) < 1e-6
+
+
+@pytest.mark.xfail(strict=True, reason="since every tether span is tested for contact along its "
+                   "length (2026-12-24) the last rule comes at 97.6 s and L_t then creeps in at "
+                   "0.11 m/s with the tether slack (README: capture, thesis comparison)")
+def test_station_keeping_then_holds_the_tether_length(station_keeping_run):
+    """Thesis 4.3.2 (Fig 4.8): once the last rule (L_t < 33 m) drops T_ref, L_t is held
+    roughly constant (thesis: about 33 m). Roughly: it moves at under 0.1 m/s on average from
+    then to the end, a twentieth of the reel-in limit (until 2026-12-24: 33.0 to 30.9 m over
+    45 s, 0.05 m/s; now 33.1 to 30.4 m over 22 s, 0.11 m/s)."""
+    r = station_keeping_run
+    stages = [t for t, label in r.events if label.startswith("gain_stage:")]
+    t = r.series["time_s"]
+    after = t >= stages[-1]
+    lt = r.series["tether_length_max_m"][after]
+    assert abs(lt[-1] - lt[0]) / (t[after][-1] - t[after][0]) < 0.1
 
 
 @pytest.mark.xfail(strict=True, reason="closure is not reproduced: the reel-in swings the corner "

@@ -381,3 +381,54 @@ def test_the_free_flight_takes_its_own_iterations_until_first_contact():
     with _capture_sim(1.0, **{"simulation.iterations": 2,
                               "simulation.iterations_before_contact": 1}) as both:
         assert both.n_iterations == 2
+
+
+def _ridges() -> np.ndarray:
+    """Two boxes 20 mm wide (x) whose centres are 0.1 m apart, tops at z = 0: a gap of
+    80 mm between them."""
+    shapes = np.zeros((2, 16))
+    for s, cx in enumerate((-0.05, 0.05)):
+        shapes[s, 0] = 2.0                              # box
+        shapes[s, 1:4] = (cx, 0.0, -0.1)
+        shapes[s, 4:13] = np.eye(3).reshape(-1)
+        shapes[s, 13:16] = (0.01, 0.5, 0.1)
+    return shapes
+
+
+@pytest.mark.parametrize("spacing_m, touches", [(0.1, True), (1.0, False)])
+def test_a_section_over_a_gap_rests_on_the_ridges_either_side(spacing_m, touches):
+    """A 0.4 m tether section lies across two ridges with its middle over the gap between
+    them and its ends far from both, 5 mm into the ridges' tops. Tested at points 0.1 m
+    apart (the default `contact.capsule_test_spacing_m`), the deepest, over a ridge, takes
+    the contact and pushes the section up. Tested at its middle alone (a spacing longer than
+    the section, as every section was until 2026-12-24) it passes through them unseen."""
+    r = 0.002
+    z = r - 0.005
+    x = np.array([[-0.2, 0.0, z], [0.2, 0.0, z]])
+    x0 = x.copy()
+    w = np.array([1.0 / 7e-4, 1.0 / 7e-4])                # 0.4 m of the capture tether
+    tgt = np.zeros(K.TARGET_FIELDS)
+    tgt[K.T_ROT:K.T_ROT + 9] = np.eye(3).reshape(-1)
+    contact = np.zeros(K.CONTACT_FIELDS)
+    contact[K.K_STIFFNESS] = 1000.0
+    contact[K.K_SWEEP] = 0.005
+    contact[K.K_BOUND] = 1.0
+    contact[K.K_SPAN_SPACING] = spacing_m
+    ct_state = np.zeros((2, K.CONTACT_STATE_FIELDS))
+    ct_state[:, K.S_REF_DIST] = K.NO_REFERENCE
+    span_state = np.zeros((1, 2, K.CONTACT_STATE_FIELDS))
+    span_state[:, :, K.S_REF_DIST] = K.NO_REFERENCE
+    span_lam = np.zeros((1, 2))
+    out = np.zeros(K.CONTACT_OUT_FIELDS)
+    K._solve_contacts(x, x0, w, np.full(2, r), _ridges(), tgt, contact, np.zeros(2), ct_state,
+                      np.array([[0, 1]]), np.array([2]), span_lam, span_state, r, out, 2,
+                      1e-3, 1e-3, False)
+    assert ct_state[0, K.S_DIST] > 0.1 and ct_state[1, K.S_DIST] > 0.1   # ends far clear
+    if touches:
+        assert span_lam[0, 0] > 0.0
+        assert span_state[0, 0, K.S_SPAN_AT] in (0.375, 0.625)          # over a ridge
+        assert (x[:, 2] > z).all()                                        # pushed up
+        assert -out[K.O_IMPULSE + 2] > 0.0                                # and the ridges down
+    else:
+        assert span_lam[0, 0] == 0.0
+        assert (x[:, 2] == z).all()

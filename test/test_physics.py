@@ -569,3 +569,35 @@ def test_free_drum_bearing_drag_decays_the_rate_and_is_reported_as_torque():
                                                             rel=1e-9)
     assert bench.winch[K.W_OMEGA] == pytest.approx(-10.0 * np.exp(-2.0), rel=5e-3)
     assert bench.winch[K.W_TORQUE_OUT] > 0.0        # drag opposes paying out: reel-in sense
+
+
+def test_a_ring_reeled_up_to_the_drum_stops_it_and_makes_no_energy():
+    """Reeling in a net at rest (chaser held) draws its centre ring up to the drum, and a
+    ring cannot be wound on: from then on the drum stands still although the motor is still
+    commanded to reel in, the tether keeps its length, and no energy is made. Before the stop
+    the winch went on shortening the group through the ring below zero rest length: 900 N in
+    the tether and the energy balance off by hundreds of joules within 5 s."""
+    sim = _sim("double", tether__initial_layout="threaded", simulation__duration_s=6.0,
+               initial_conditions__corner_mass_speed_m_s=0.0)
+    with sim:
+        sim.rigid.set_station_keeping(True)
+        sim.set_winch_command("velocity", 1.0 / sim.winch_radius_m)   # 1 m/s in
+        e0 = sim.energy_j()["total"]
+        energy, work = [], []
+        while sim.ring_at_drum_time_s is None and sim.time_s < 5.0:
+            sim.step()
+        assert sim.ring_at_drum_time_s is not None
+        sim.run(0.01)   # the drum's last substeps of motion
+        length_stop = sim.tether_lengths_m()
+        for _ in range(400):
+            sim.run(0.01)
+            energy.append(sim.energy_j()["total"] - e0)
+            work.append(sim.winch_work_j)
+            assert abs(sim.winch_reading().rate_rad_s) < 1e-9   # rounding of the shares
+        # the stop keeps W_RING_STOP of rest between the drum and the ring
+        assert sim.tether_lengths_m() == pytest.approx(length_stop, abs=1e-9)
+        assert sim.tether_max_tension_n().max() < 5.0
+        # 0.1 s apart, past the strain energy's step-to-step jitter (1.2 mJ at 10 ms): a
+        # thousandth of a joule, under 1 % of what the winch put in
+        assert energy_created_j(np.array(energy), np.array(work), every=10) < 1e-3
+        assert work[-1] > 0.1

@@ -68,6 +68,7 @@ THESIS_DEFAULTS = {
         "max_rate_rad_s": 200.0,
         "free_damping_n_m_s": 0.0,      # the thesis' free drum has no bearing drag
         "payout_velocity": "chaser",    # paying out never adds energy (README: the drum's energy)
+        "ring_stop_m": 0.1,             # a ring reeled up to the drum stops it (README: the ring stop)
     },
     "initial_conditions": {
         "corner_mass_speed_m_s": 2.5,
@@ -103,6 +104,7 @@ CAPTURE_DEFAULTS = {
         "friction_coefficient": 0.3,
         "net_node_radius_m": 0.01,
         "corner_mass_radius_m": 0.0405,
+        "capsule_test_spacing_m": 0.1,  # Table 3.1's sections are tested at their middle
     },
 }
 ALL_DEFAULTS = {

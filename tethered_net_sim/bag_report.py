@@ -193,6 +193,9 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     touched_s = first_finite(series.get("chaser_target_contact_s"))  # absent from older recordings
     if touched_s is not None:
         events.append((touched_s, "chaser_hits_target"))
+    at_drum_s = first_finite(series.get("ring_at_drum_s"))      # absent from older recordings
+    if at_drum_s is not None:
+        events.append((at_drum_s, "ring_at_drum"))
     sampled_contact = first_contact is None and not recorded
     if sampled_contact:
         # no verdicts message (a recording cut short before the end): the first sample that

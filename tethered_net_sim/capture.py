@@ -123,6 +123,8 @@ class CaptureResult:
             # a touch can begin and end between two samples
             "chaser_target_gap_min_m": _min_or_none(s.get("chaser_target_gap_m")),
             "chaser_target_contact_s": chaser_target_contact_s(t, s, self.events),
+            # when a net ring was reeled up to the drum, which then stopped (None: never)
+            "ring_at_drum_s": first_finite(s.get("ring_at_drum_s")),
             "mouth_area_ratio_end": float(area[-1]),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
@@ -263,6 +265,10 @@ class _Sampler:
         # two samples, into the series, the truth topic and so a recording's report
         touched_s = sim.chaser_target_contact_time_s
         self.add("chaser_target_contact_s", math.nan if touched_s is None else touched_s)
+        # the step a net ring first reached the drum and stopped its reel-in (NaN before): the
+        # net has been drawn in to the chaser (README: the ring stop)
+        at_drum_s = sim.ring_at_drum_time_s
+        self.add("ring_at_drum_s", math.nan if at_drum_s is None else at_drum_s)
         self.add("contacts", sim.ct_out[6])
         self.add("contact_normal_force_n", sim.ct_out[7])
         for k, axis in enumerate("xyz"):
@@ -437,6 +443,8 @@ class CaptureRun:
             events.append((first_contact, "first_contact"))
         if sim.chaser_target_contact_time_s is not None:
             events.append((sim.chaser_target_contact_time_s, "chaser_hits_target"))
+        if sim.ring_at_drum_time_s is not None:
+            events.append((sim.ring_at_drum_time_s, "ring_at_drum"))
         events.sort(key=lambda e: e[0])
         verdicts = evaluate_capture(series, first_contact, self.scenario, sim.target_geometry)
         return CaptureResult(scenario=self.scenario, series=series, events=events,

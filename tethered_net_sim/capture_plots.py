@@ -17,6 +17,7 @@ from .target_model import TargetGeometry  # noqa: E402
 _EVENT_STYLE = {
     "first_contact": ("tab:purple", ":", "first contact"),
     "chaser_hits_target": ("tab:brown", "-", "chaser hits target"),
+    "ring_at_drum": ("tab:olive", "-", "ring at the drum"),
     "station_keeping:on": ("tab:green", "--", "station-keeping on"),
     "station_keeping:off": ("tab:green", ":", "station-keeping off"),
 }

@@ -33,7 +33,9 @@ W_TORQUE_OUT = 8    # step-averaged torque the winch exerts (positive reels in)
 W_TENSION_TORQUE = 9  # last substep's sum of tether tension * R
 W_SATURATED = 10    # fraction of substeps the motor was torque-saturated
 W_FREE_DAMPING = 11  # viscous bearing drag of the free drum [N m s/rad]
-WINCH_FIELDS = 12
+W_RING_STOP = 12    # rest length a tether keeps between a ring drawn up to the drum and it [m]
+W_STOPPED = 13      # fraction of substeps the drum sat against that stop
+WINCH_FIELDS = 14
 
 MODE_FREE = 0
 MODE_LOCKED = 1
@@ -659,7 +661,8 @@ K_DAMPING = 1       # Kelvin-Voigt normal damping [N s/m]
 K_FRICTION = 2      # Coulomb friction coefficient
 K_SWEEP = 3         # sample spacing of the swept (anti-tunnelling) test [m]
 K_BOUND = 4         # radius of the sphere about the CoM that holds every shape [m]
-CONTACT_FIELDS = 5
+K_SPAN_SPACING = 5  # a tether section's capsule is tested at points about this far apart [m]
+CONTACT_FIELDS = 6
 
 # contact output array layout (float64), accumulated over the step
 O_IMPULSE = 0       # impulse the net and tethers gave the target (3) [N s]
@@ -674,7 +677,8 @@ CONTACT_OUT_FIELDS = 8
 S_DIST = 13
 S_REF_DIST = 14
 S_REF_POS = 15
-CONTACT_STATE_FIELDS = 18
+S_SPAN_AT = 18      # a section's contact point, as the fraction of the way from its first end
+CONTACT_STATE_FIELDS = 19
 NO_REFERENCE = -1e300       # S_REF_DIST before any exact test: bounds nothing
 
 
@@ -1003,8 +1007,9 @@ def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_
 @njit(cache=True)
 def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch_pt, ch_n,
                     span_lam, span_state, cable_radius, out, n_p, h, t_sub, friction):
-    """Contacts of every particle (spheres) and every tether section (capsules, tested at
-    their middle: the ends are the particles) with the target.
+    """Contacts of every particle (spheres) and every tether section (capsules, tested at the
+    deepest of points about contact[K_SPAN_SPACING] apart, the middle on a short one: the
+    ends are the particles) with the target.
 
     Points farther from the centre of mass than the bounding radius plus their radius and
     motion are skipped here, inline (most of them: a call per point costs more than the test).
@@ -1041,32 +1046,58 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                                       contact, ct_lam[p], ct_state[p], out, h, t_sub,
                                       friction, True)
     lim = bound + cable_radius
+    spacing = contact[K_SPAN_SPACING]
     for t in range(ch_pt.shape[0]):
         for k in range(ch_n[t] - 1):
             a = ch_pt[t, k]
             b = ch_pt[t, k + 1]
+            state = span_state[t, k]
             if span_lam[t, k] == 0.0:
-                # the distance to the target changes no faster than the point moves: the
-                # middle can touch only if an end is within half the span of the surface
+                # the distance to the target changes no faster than the point moves: a point
+                # of the span can touch only if an end is within half the span of the surface
                 # (ends tested this substep; the anchor, never tested, is far)
                 da = ct_state[a, S_DIST] if w[a] > 0.0 else 1e300
                 db = ct_state[b, S_DIST] if w[b] > 0.0 else 1e300
                 dx = x[b, 0] - x[a, 0]
                 dy = x[b, 1] - x[a, 1]
                 dz = x[b, 2] - x[a, 2]
-                reach = 0.5 * np.sqrt(dx * dx + dy * dy + dz * dz) + cable_radius + 1e-3
+                span = np.sqrt(dx * dx + dy * dy + dz * dz)
+                reach = 0.5 * span + cable_radius + 1e-3
                 if da > reach and db > reach:
                     continue
+                # test points about `spacing` apart (one, the middle, on a span of up to 1.5
+                # spacings): every point of the span is within half of it of the middle
+                n_at = int(span / spacing + 0.5) if spacing > 0.0 else 1
+                if n_at < 1:
+                    n_at = 1
+                half = 0.0 if n_at == 1 else 0.5 * span
                 dx = 0.5 * (x[a, 0] + x[b, 0]) - ox
                 dy = 0.5 * (x[a, 1] + x[b, 1]) - oy
                 dz = 0.5 * (x[a, 2] + x[b, 2]) - oz
-                if dx * dx + dy * dy + dz * dz > lim * lim:
+                if dx * dx + dy * dy + dz * dz > (lim + half) * (lim + half):
                     continue
-                if (_distance_lower_bound(span_state[t, k], tgt, dx, dy, dz)
+                if (_distance_lower_bound(state, tgt, dx, dy, dz) - half
                         > cable_radius + _BOUND_MARGIN):
                     continue
-            span_lam[t, k] = _contact_response(x, x0, w, a, b, 0.5, 0.5, cable_radius, shapes,
-                                               tgt, contact, span_lam[t, k], span_state[t, k],
+                at = 0.5
+                if n_at > 1:
+                    # the deepest of the test points takes the contact
+                    best = 1e300
+                    for q in range(n_at):
+                        f = (q + 0.5) / n_at
+                        d_q, nx_q, ny_q, nz_q = _target_distance(
+                            shapes, tgt, ox, oy, oz,
+                            x[a, 0] + f * (x[b, 0] - x[a, 0]),
+                            x[a, 1] + f * (x[b, 1] - x[a, 1]),
+                            x[a, 2] + f * (x[b, 2] - x[a, 2]))
+                        if d_q < best:
+                            best = d_q
+                            at = f
+                state[S_SPAN_AT] = at
+            else:
+                at = state[S_SPAN_AT]
+            span_lam[t, k] = _contact_response(x, x0, w, a, b, 1.0 - at, at, cable_radius,
+                                               shapes, tgt, contact, span_lam[t, k], state,
                                                out, h, t_sub, friction, False)
 
 
@@ -1085,6 +1116,33 @@ def _contact_totals(ct_lam, span_lam, ch_n, n_p):
                 n += 1
                 total += span_lam[t, k]
     return n, total
+
+
+@njit(cache=True)
+def reel_in_stop(ch_ring, ch_n, sp_rest, anchor_base, winch):
+    """The largest winch angle at which every tether whose anchor group holds a ring keeps
+    winch[W_RING_STOP] of rest length in that group; inf where none does.
+
+    A ring drawn up to the drum (the net pulled in to the chaser) cannot be wound on: it jams
+    at the fairlead and the drum stops. Without the stop the group's rest length went on
+    shrinking through zero, and a negative rest pulled with a force the solve turned into
+    energy (hundreds of joules in a gain-scheduled capture; README: the ring stop).
+    """
+    stop = np.inf
+    radius = winch[W_RADIUS]
+    for t in range(ch_n.shape[0]):
+        n = ch_n[t]
+        if n < 3 or not ch_ring[t, n - 2]:
+            continue
+        rest = anchor_base[t]
+        k = n - 3
+        while k >= 0 and ch_ring[t, k + 1]:
+            rest += sp_rest[t, k]
+            k -= 1
+        theta_t = (rest - winch[W_RING_STOP]) / radius
+        if theta_t < stop:
+            stop = theta_t
+    return stop
 
 
 @njit(cache=True)
@@ -1146,6 +1204,9 @@ def xpbd_step(x, v, w, x0,
     ent_tension[:, :] = 0.0
     torque_acc = 0.0
     saturated = 0.0
+    stopped = 0.0
+    # the topology holds for the whole step, and so does the drum's stop
+    theta_stop = reel_in_stop(ch_ring, ch_n, sp_rest, anchor_base, winch)
     mode = int(winch[W_MODE])
     inertia = winch[W_INERTIA]
     radius = winch[W_RADIUS]
@@ -1198,6 +1259,13 @@ def xpbd_step(x, v, w, x0,
                 saturated += 1.0
         if is_kinematic:
             winch[W_THETA] = theta0 + h * kinematic_omega
+        at_stop = False
+        if winch[W_THETA] > theta_stop and winch[W_THETA] > theta0:
+            # against the stop the drum reels in no further (an inelastic stop: the drum's
+            # kinetic energy goes into it); tension may still pay out
+            winch[W_THETA] = theta_stop if theta_stop > theta0 else theta0
+            at_stop = True
+            stopped += 1.0
         for t in range(n_t):
             for k in range(ch_n[t]):
                 lam_arr[t, k] = 0.0
@@ -1246,6 +1314,8 @@ def xpbd_step(x, v, w, x0,
         winch[W_TENSION_TORQUE] = tension_torque
         if mode == MODE_FREE:
             torque_acc += free_drag     # the bearing's drag (0 for the thesis' free drum)
+        elif is_kinematic and at_stop:
+            torque_acc += tension_torque  # the motor holds the tension; the stop, the drum
         elif is_kinematic:
             torque_acc += inertia * (winch[W_OMEGA] - omega0) * inv_h + tension_torque
         else:
@@ -1261,6 +1331,7 @@ def xpbd_step(x, v, w, x0,
             ent_tension[t, k] *= inv_sub
     winch[W_TORQUE_OUT] = torque_acc * inv_sub
     winch[W_SATURATED] = saturated * inv_sub
+    winch[W_STOPPED] = stopped * inv_sub
     ct_out[O_NORMAL_FORCE] = normal_acc * inv_sub
     return status
 

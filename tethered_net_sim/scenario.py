@@ -355,6 +355,9 @@ class WinchParams(_Validated):
     # itself, as off a turning drum whose coil had mass: its kinetic energy comes from
     # nowhere (README: the drum's energy)
     payout_velocity: PayoutVelocity = "chaser"
+    # tether left between the drum and a net ring reeled up to it: the ring jams at the
+    # fairlead and the drum reels in no further (a ring is not wound on; README: the ring stop)
+    ring_stop_m: float = _non_negative(0.1)
 
     @property
     def inertia_kg_m2(self) -> float:
@@ -548,6 +551,9 @@ class ContactParams(_Validated):
     net_node_radius_m: float = _positive(0.01)
     # an aluminium sphere of 0.75 kg (the corner mass): (3 m / (4 pi 2700 kg/m^3))^(1/3)
     corner_mass_radius_m: float = _positive(0.0405)
+    # a tether section's capsule is tested at points about this far apart, the deepest taking
+    # the contact (only the middle on a section up to 1.5 times as long: Table 3.1's 0.1 m)
+    capsule_test_spacing_m: float = _positive(0.1)
 
 
 _SECTIONS: dict[str, type[_Validated]] = {

@@ -214,6 +214,7 @@ class Simulation:
         self.winch[K.W_INERTIA] = wp.inertia_kg_m2
         self.winch[K.W_FREE_DAMPING] = wp.free_damping_n_m_s
         self.winch[K.W_RADIUS] = self.winch_radius_m
+        self.winch[K.W_RING_STOP] = wp.ring_stop_m
 
         k_sec = tp.youngs_modulus_pa * tp.area_m2 / section
         self.cable = np.zeros(K.CABLE_FIELDS)
@@ -247,6 +248,7 @@ class Simulation:
         self.contact[K.K_STIFFNESS] = cp.stiffness_n_m
         self.contact[K.K_DAMPING] = cp.damping_n_s_m
         self.contact[K.K_FRICTION] = cp.friction_coefficient
+        self.contact[K.K_SPAN_SPACING] = cp.capsule_test_spacing_m
         if geometry is not None:
             # sample spacing a quarter of the thinnest part: the first sample inside a part is
             # then nearer the face it entered by than the one opposite
@@ -265,6 +267,8 @@ class Simulation:
         self.first_contact_time_s: float | None = None
         # first step at whose end the chaser touches the target (PyBullet collides them)
         self.chaser_target_contact_time_s: float | None = None
+        # first step in which a ring reached the drum and stopped it reeling in
+        self.ring_at_drum_time_s: float | None = None
 
         self.step_count = 0
         self._accel = (0.0, 0.0, 0.0)
@@ -393,6 +397,8 @@ class Simulation:
                 self.chaser_target_contact_time_s = (self.step_count + 1) * self.dt_s
         else:
             rigid.step(force, pos)
+        if self.ring_at_drum_time_s is None and self.winch[K.W_STOPPED] > 0.0:
+            self.ring_at_drum_time_s = (self.step_count + 1) * self.dt_s
         v_after = rigid._lin
         self._accel = ((v_after[0] - v_before[0]) * inv_dt, (v_after[1] - v_before[1]) * inv_dt,
                        (v_after[2] - v_before[2]) * inv_dt)

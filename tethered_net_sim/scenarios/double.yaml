@@ -53,6 +53,8 @@ winch:                          # winch drum on the chaser (Table 3.1)
                                 # sensitivity parameter)
   payout_velocity: chaser       # chaser: a paid-out section starts at the chaser's velocity (paying out never adds energy);
                                 # tether: it leaves with the tether's speed, as off a drum whose coil had mass (README)
+  ring_stop_m: 0.1              # [m] tether left between the drum and a net ring reeled up to it: the ring jams at the
+                                # fairlead and the drum reels in no further (README: the ring stop)
 
 initial_conditions:             # launch state (Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses

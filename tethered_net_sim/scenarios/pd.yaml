@@ -64,6 +64,8 @@ winch:                          # winch drum on the chaser (Table 3.1)
                                 # sensitivity parameter)
   payout_velocity: chaser       # chaser: a paid-out section starts at the chaser's velocity (paying out never adds energy);
                                 # tether: it leaves with the tether's speed, as off a drum whose coil had mass (README)
+  ring_stop_m: 0.1              # [m] tether left between the drum and a net ring reeled up to it: the ring jams at the
+                                # fairlead and the drum reels in no further (README: the ring stop)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
@@ -91,6 +93,8 @@ contact:                        # net/tether/corner-mass contact with the target
   friction_coefficient: 0.3     # [-] Coulomb friction coefficient
   net_node_radius_m: 0.01       # [m] contact radius of a net node
   corner_mass_radius_m: 0.0405  # [m] contact radius of a corner mass: an aluminium sphere of 0.75 kg
+  capsule_test_spacing_m: 0.1   # [m] a tether section's capsule is tested at points about this far apart (the deepest
+                                # takes the contact); a section up to 1.5 times as long is tested at its middle
                                 # (the tether's contact capsule radius is tether.radius_m)
 
 simulation:                     # integrator (simulator setting)
