@@ -475,3 +475,30 @@ def test_without_station_keeping_the_chaser_is_drawn_towards_the_target():
     target (the drift is not robust to the launch; README, convergence)."""
     r = run_capture(load_scenario("gain_scheduled"))
     assert -20.0 < r.figures()["chaser_dz_m"] < -2.0
+
+
+def test_a_ring_reeled_up_to_the_drum_is_an_event_and_a_figure():
+    """A capture that draws the net's centre ring up to the drum says when: the event
+    `ring_at_drum` (drawn on the plots), the figure `ring_at_drum_s` and the series column a
+    recording carries. The net of `free`, at rest, reeled in at 1 m/s with the chaser held
+    (as test_physics' ring-stop test): the ring arrives at 2.95 s, 2.95 m reeled in; None
+    before."""
+    from controllers import WinchCommand
+    from tethered_net_sim.capture import CaptureRun
+
+    scenario = load_scenario("free", {"tether.initial_layout": "threaded",
+                                      "initial_conditions.corner_mass_speed_m_s": 0.0})
+    with CaptureRun(scenario, duration_s=4.0) as run:
+        run.set_hold(True)
+        run.apply_command(WinchCommand("velocity", 1.0 / run.sim.winch_radius_m, "reel_in",
+                                       True))
+        early = None
+        while run.advance():
+            if early is None and run.sim.time_s >= 0.5:
+                early = run.last_sample()["ring_at_drum_s"]
+        r = run.result()
+    assert np.isnan(early)
+    at = [t for t, label in r.events if label == "ring_at_drum"]
+    assert len(at) == 1 and 2.0 < at[0] < 4.0
+    assert r.figures()["ring_at_drum_s"] == at[0]
+    assert np.nanmin(r.series["ring_at_drum_s"]) == at[0]
