@@ -1081,9 +1081,14 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                     continue
                 at = 0.5
                 if n_at > 1:
-                    # the deepest of the test points takes the contact
+                    # the deepest of the test points takes the contact. The distance changes
+                    # no faster than the point moves, so from a point at d the next ones
+                    # within d - radius of it cannot touch and are skipped (a long span
+                    # between rings mostly lies clear of the target)
                     best = 1e300
-                    for q in range(n_at):
+                    step = span / n_at
+                    q = 0
+                    while q < n_at:
                         f = (q + 0.5) / n_at
                         d_q, nx_q, ny_q, nz_q = _target_distance(
                             shapes, tgt, ox, oy, oz,
@@ -1093,6 +1098,10 @@ def _solve_contacts(x, x0, w, radius, shapes, tgt, contact, ct_lam, ct_state, ch
                         if d_q < best:
                             best = d_q
                             at = f
+                        skip = 1
+                        if step > 0.0 and d_q - cable_radius > step:
+                            skip = int((d_q - cable_radius) / step)
+                        q += skip
                 state[S_SPAN_AT] = at
             else:
                 at = state[S_SPAN_AT]
