@@ -316,12 +316,13 @@ def test_tether_holds_its_length_while_wrapped_on_the_target(substeps, rule, lim
 def test_one_substep_does_not_hold_the_tether():
     """Why the captures take more than one substep: at 1 substep the PD law's 20 N is above
     the tether solve's stability limit m l / (3 h^2) = 6.3 N, so the tether chatters and
-    stretches. Over five 70 s launches the excess reaches 1.4-4.2 % (3-25 % before the
-    contact fix of 2026-12-18, README; both with the old target orientation), against the
-    0.2 % that up to 8 substeps hold it to; this launch, with the corrected target, 1.2 %."""
+    stretches past the 0.2 % that the tension rule's up to 8 substeps hold it to (the shipped
+    captures' 20 launches: 0.03-0.12 %). This launch: 0.35 % (since the contact fixes of
+    2026-12-24; 1.2 % before them; over five launches with the old target orientation
+    1.4-4.2 %, and 3-25 % before the contact fix of 2026-12-18, README)."""
     scenario = load_scenario("gain_scheduled", {"simulation.substeps": 1})
     r = run_capture(scenario, duration_s=70.0)
-    assert r.figures()["tether_excess_stretch_max"] > 0.005
+    assert r.figures()["tether_excess_stretch_max"] > 0.002
     assert r.substep_counts[1] == 70_000
 
 
@@ -424,7 +425,7 @@ def test_station_keeping_holds_the_spooling_limits_and_the_chaser(station_keepin
     """Thesis 4.3.2 (Fig 4.8): with the chaser held, the gain-scheduled law keeps the spooling
     rate inside section 4.2.2's limits (5 m/s out, 2 m/s in; the law clamps its command, and
     the measured rate takes the tether's stretch too, hence 1 %), switches through its three
-    rules, and ends with L_t near the thesis' 33 m (28-38 m; shipped 30.4 m). And the chaser
+    rules, and ends with L_t near the thesis' 33 m (28-38 m; shipped 30.3 m). And the chaser
     is held once it has dropped 0.25 m: it moves no further."""
     r = station_keeping_run
     f = r.figures()
@@ -439,14 +440,12 @@ def test_station_keeping_holds_the_spooling_limits_and_the_chaser(station_keepin
     assert -0.30 < f["chaser_dz_m"] < -0.25 and np.ptp(z) < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason="since every tether span is tested for contact along its "
-                   "length (2026-12-24) the last rule comes at 97.6 s and L_t then creeps in at "
-                   "0.11 m/s with the tether slack (README: capture, thesis comparison)")
 def test_station_keeping_then_holds_the_tether_length(station_keeping_run):
     """Thesis 4.3.2 (Fig 4.8): once the last rule (L_t < 33 m) drops T_ref, L_t is held
     roughly constant (thesis: about 33 m). Roughly: it moves at under 0.1 m/s on average from
-    then to the end, a twentieth of the reel-in limit (until 2026-12-24: 33.0 to 30.9 m over
-    45 s, 0.05 m/s; now 33.1 to 30.4 m over 22 s, 0.11 m/s)."""
+    then to the end, a twentieth of the reel-in limit (shipped: 32.9 to 30.3 m from 70.4 s,
+    0.05 m/s; from 14:00 to 15:00 UTC on 2026-12-24, with a particle-free span in the tether,
+    0.11 m/s)."""
     r = station_keeping_run
     stages = [t for t, label in r.events if label.startswith("gain_stage:")]
     t = r.series["time_s"]

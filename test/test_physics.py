@@ -601,3 +601,63 @@ def test_a_ring_reeled_up_to_the_drum_stops_it_and_makes_no_energy():
         # thousandth of a joule, under 1 % of what the winch put in
         assert energy_created_j(np.array(energy), np.array(work), every=10) < 1e-3
         assert work[-1] > 0.1
+
+
+def test_a_long_span_is_split_until_each_holds_at_most_the_split_limit():
+    """A plain span holding ten sections of rest (1 m at 0.1 m sections) is split at its
+    middle, one split per span per call, until each span holds at most 2.5 sections: four
+    spans of 0.25 m, three new particles on the line between its ends, the rest conserved,
+    and each new particle starting at the chaser's velocity with its momentum taken from
+    the chaser (as a paid-out section)."""
+    cap = 16
+    x = np.zeros((cap, 3))
+    v = np.zeros((cap, 3))
+    w = np.zeros(cap)
+    x[1] = (1.0, 0.0, 0.0)
+    x[2] = (1.0, 0.0, 0.5)                                   # the anchor
+    w[:2] = 1.0 / 1.88e-4
+    ch_pt = np.zeros((1, cap), dtype=np.int64)
+    ch_pt[0, :3] = (0, 1, 2)
+    ch_ring = np.zeros((1, cap), dtype=np.bool_)
+    ch_cool = np.zeros((1, cap), dtype=np.uint8)
+    ch_n = np.array([3])
+    sp_rest = np.zeros((1, cap))
+    sp_rest[0, 0] = 1.0
+    a_vel = np.array([[0.3, -0.2, 0.1]])
+    impulse = np.zeros((1, 3))
+    cable = np.zeros(K.CABLE_FIELDS)
+    cable[K.C_SECTION] = 0.1
+    cable[K.C_MASS] = 1.88e-4
+    cable[K.C_SPLIT] = 2.5
+    pool = np.zeros(cap, dtype=np.int64)
+    pool[: cap - 3] = np.arange(cap - 1, 2, -1)
+    pool_n = np.array([cap - 3, 3])
+    for _ in range(4):
+        assert K._split_long_spans(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, a_vel,
+                                   impulse, cable, pool, pool_n, 0) == K.OK
+    n = int(ch_n[0])
+    assert n == 6 and ch_pt[0, 0] == 0 and ch_pt[0, n - 2] == 1 and ch_pt[0, n - 1] == 2
+    assert sp_rest[0, : n - 2] == pytest.approx([0.25] * 4, abs=1e-15)
+    new = ch_pt[0, 1: n - 2]
+    assert x[new, 0] == pytest.approx([0.25, 0.5, 0.75]) and not x[new, 1:].any()
+    assert v[new] == pytest.approx(np.repeat(a_vel, 3, axis=0))
+    assert impulse[0] == pytest.approx(-3 * 1.88e-4 * a_vel[0])
+    assert (w[new] == 1.0 / 1.88e-4).all()
+
+
+def test_the_tether_keeps_a_particle_per_section_while_a_ring_sits_at_the_drum():
+    """In the coarse capture free flight (`free` as shipped) the centre ring is drawn up to
+    the drum at 3.8-6.2 s, and the drum pays out through it (README, capture: the coarse free
+    flight). No section was cut at the anchor then, and up to 8.7 m of tether went into one
+    particle-free span: about a tenth of the tether's mass was missing, and the span could
+    not wrap the target. Now no span but the anchor's holds more than 2.5 sections, and the
+    tether keeps a particle for every 0.11 m of its length or less."""
+    sim = _sim("free", simulation__duration_s=8.0)
+    with sim:
+        for _ in range(80):
+            sim.run(0.1)
+            for t in range(sim.n_tethers):
+                n = sim.ch_n[t]
+                assert sim.sp_rest[t, : n - 2].max() <= 0.25 + 1e-12
+                particles = int((sim.ch_pt[t, :n] >= sim.first_tether_particle).sum())
+                assert sim.tether_lengths_m()[t] / particles < 0.11

@@ -57,7 +57,8 @@ C_IMPLICIT_TURN = 10  # 1: the tension's turn of direction is taken implicitly (
 # solve ends (adding and removing can cycle where the chain folds back on itself, and a
 # group added next to a run stretches its slack neighbour in turn, one per pass)
 C_ADD_ROUNDS = 11
-CABLE_FIELDS = 12
+C_SPLIT = 12        # a span with more rest than this (fraction of the section length) is split
+CABLE_FIELDS = 13
 
 # return codes
 OK = 0
@@ -1374,6 +1375,57 @@ def _span_length(x, p, q):
 
 
 @njit(cache=True)
+def _split_long_spans(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, a_vel, impulse, cable,
+                      pool, pool_n, t):
+    """Split every span of tether t but the anchor span whose rest exceeds C_SPLIT sections
+    (one split per span per step: a long span halves each step)."""
+    section = cable[C_SECTION]
+    m_sec = cable[C_MASS]
+    limit = cable[C_SPLIT] * section
+    if limit <= 0.0:
+        return OK
+    cap = ch_pt.shape[1]
+    n = ch_n[t]
+    k = 0
+    while k < n - 2:  # the anchor span (n - 2) is cut at the drum
+        if sp_rest[t, k] <= limit:
+            k += 1
+            continue
+        if pool_n[0] == 0:
+            return ERR_POOL_EMPTY
+        if n + 1 > cap:
+            return ERR_CHAIN_FULL
+        pool_n[0] -= 1
+        r = pool[pool_n[0]]
+        if r + 1 > pool_n[1]:
+            pool_n[1] = r + 1
+        p = ch_pt[t, k]
+        q = ch_pt[t, k + 1]
+        for d in range(3):
+            x[r, d] = 0.5 * (x[p, d] + x[q, d])
+            v[r, d] = a_vel[t, d]
+            impulse[t, d] -= m_sec * v[r, d]
+        w[r] = 1.0 / m_sec
+        # entries k+1.. and spans k+1.. move up by one
+        for e in range(n, k + 1, -1):
+            ch_pt[t, e] = ch_pt[t, e - 1]
+            ch_ring[t, e] = ch_ring[t, e - 1]
+            ch_cool[t, e] = ch_cool[t, e - 1]
+        for e in range(n - 1, k + 1, -1):
+            sp_rest[t, e] = sp_rest[t, e - 1]
+        ch_pt[t, k + 1] = r
+        ch_ring[t, k + 1] = False
+        ch_cool[t, k + 1] = 0
+        half = 0.5 * sp_rest[t, k]
+        sp_rest[t, k] = half
+        sp_rest[t, k + 1] = half
+        n += 1
+        ch_n[t] = n
+        k += 2
+    return OK
+
+
+@njit(cache=True)
 def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base,
                     a_vel, impulse, winch, cable, pool, pool_n, first_tether_particle):
     """Move tether material through rings and on/off the drum.
@@ -1513,6 +1565,17 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
                 k += 2
             else:
                 k += 1
+        # 2b. a span that holds more material than C_SPLIT sections is split at its middle
+        # by a new particle, so the tether keeps about one particle per section: its mass,
+        # and the joints that let it wrap. Such a span is made when the drum pays out while
+        # a ring sits at it (the anchor span then stays short, and the material goes
+        # through the ring without a section being cut: up to 8.7 m in the coarse capture
+        # free flight). The particle starts at the chaser's velocity with its momentum
+        # taken from the chaser, as a paid-out section does (it adds no energy).
+        status = _split_long_spans(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, a_vel,
+                                   impulse, cable, pool, pool_n, t)
+        if status != OK:
+            return status
         # 3. winch end
         n = ch_n[t]
         anchor = ch_pt[t, n - 1]

@@ -29,6 +29,9 @@ WINCH_MODE_NAMES = {v: k for k, v in WINCH_MODES.items()}
 SWAP_FRACTION = 0.05
 REMOVE_FRACTION = 0.3
 INSERT_FRACTION = 1.6
+# a span holding more than this many sections of rest is split in two (kernels: the layout
+# gives a ring's two spans up to 2 sections together, which are left alone)
+SPLIT_FRACTION = 2.5
 # spool-out budget that sizes the particle pool: over twice the thesis' 5 m/s pay-out limit,
 # since a free drum can run faster
 POOL_SPOOL_RATE_M_S = 12.0
@@ -225,6 +228,7 @@ class Simulation:
         self.cable[K.C_SWAP] = SWAP_FRACTION
         self.cable[K.C_REMOVE] = REMOVE_FRACTION
         self.cable[K.C_INSERT] = INSERT_FRACTION
+        self.cable[K.C_SPLIT] = SPLIT_FRACTION
 
         self.cable[K.C_RADIUS] = tp.radius_m
         self.cable[K.C_PAYOUT_ALONG] = 1.0 if wp.payout_velocity == "tether" else 0.0
