@@ -1374,6 +1374,21 @@ def _span_length(x, p, q):
                    + (x[q, 2] - x[p, 2]) ** 2)
 
 
+@njit(cache=True, inline="always")
+def _take_slot(pool, pool_n, n, cap):
+    """A free particle slot for a new entry of a chain of n entries, or minus the status code
+    (pool empty, chain full). Slots hold tether particles only, never index 0."""
+    if pool_n[0] == 0:
+        return -ERR_POOL_EMPTY
+    if n + 1 > cap:
+        return -ERR_CHAIN_FULL
+    pool_n[0] -= 1
+    r = pool[pool_n[0]]
+    if r + 1 > pool_n[1]:
+        pool_n[1] = r + 1
+    return r
+
+
 @njit(cache=True)
 def _split_long_spans(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, a_vel, impulse, cable,
                       pool, pool_n, t):
@@ -1391,14 +1406,9 @@ def _split_long_spans(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, a_vel, im
         if sp_rest[t, k] <= limit:
             k += 1
             continue
-        if pool_n[0] == 0:
-            return ERR_POOL_EMPTY
-        if n + 1 > cap:
-            return ERR_CHAIN_FULL
-        pool_n[0] -= 1
-        r = pool[pool_n[0]]
-        if r + 1 > pool_n[1]:
-            pool_n[1] = r + 1
+        r = _take_slot(pool, pool_n, n, cap)
+        if r < 0:
+            return -r
         p = ch_pt[t, k]
         q = ch_pt[t, k + 1]
         for d in range(3):
@@ -1594,14 +1604,9 @@ def update_topology(x, v, w, ch_pt, ch_ring, ch_cool, ch_n, sp_rest, anchor_base
             ch_cool[t, n - 2] = 0
             ch_n[t] = n - 1
         elif s_anchor > cable[C_INSERT] * section:
-            if pool_n[0] == 0:
-                return ERR_POOL_EMPTY
-            if n + 1 > cap:
-                return ERR_CHAIN_FULL
-            pool_n[0] -= 1
-            r = pool[pool_n[0]]
-            if r + 1 > pool_n[1]:
-                pool_n[1] = r + 1
+            r = _take_slot(pool, pool_n, n, cap)
+            if r < 0:
+                return -r
             frac = (s_anchor - section) / s_anchor
             # the drum pays material out along the tether at the spooling speed: the new
             # section moves with the anchor plus the tether's speed along its own direction
