@@ -432,3 +432,50 @@ def test_a_section_over_a_gap_rests_on_the_ridges_either_side(spacing_m, touches
     else:
         assert span_lam[0, 0] == 0.0
         assert (x[:, 2] == z).all()
+
+
+def test_a_long_span_takes_its_deepest_test_point_as_a_full_scan_does():
+    """The test points of a long span that the distance rules out are skipped (from a point
+    at distance d, the next d - radius of the span cannot touch). Across 200 random 1-9 m
+    spans crossing the Zenit-2, the point taken is the one a scan of every test point picks
+    as deepest, whenever any touches, and no contact is made when none does."""
+    g = load_target_geometry(ZENIT)
+    tgt = np.zeros(K.TARGET_FIELDS)
+    tgt[K.T_ROT:K.T_ROT + 9] = np.eye(3).reshape(-1)
+    contact = np.zeros(K.CONTACT_FIELDS)
+    contact[K.K_STIFFNESS] = 1000.0
+    contact[K.K_SWEEP] = 0.25 * g.min_feature_m
+    contact[K.K_BOUND] = g.bounding_radius_m
+    contact[K.K_SPAN_SPACING] = 0.1
+    r = 0.002
+    rng = np.random.default_rng(7)
+    touched = 0
+    for _ in range(200):
+        mid = rng.uniform(-1.0, 1.0, 3) * (3.0, 1.0, 1.0) + (0.0, 0.0, 1.9)   # near the top
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        half = 0.5 * rng.uniform(1.0, 9.0)
+        x = np.array([mid - half * u, mid + half * u])
+        span = 2.0 * half
+        n_at = int(span / 0.1 + 0.5)
+        fractions = (np.arange(n_at) + 0.5) / n_at
+        dists = [K._target_distance(g.shapes, tgt, 0.0, 0.0, 0.0, *(x[0] + f * (x[1] - x[0])))[0]
+                 for f in fractions]
+        ct_state = np.zeros((2, K.CONTACT_STATE_FIELDS))
+        ct_state[:, K.S_REF_DIST] = K.NO_REFERENCE
+        span_state = np.zeros((1, 2, K.CONTACT_STATE_FIELDS))
+        span_state[:, :, K.S_REF_DIST] = K.NO_REFERENCE
+        span_lam = np.zeros((1, 2))
+        x_before = x.copy()
+        K._solve_contacts(x, x_before.copy(), np.full(2, 1.0 / 7e-4), np.full(2, r), g.shapes,
+                          tgt, contact, np.zeros(2), ct_state, np.array([[0, 1]]),
+                          np.array([2]), span_lam, span_state, r, np.zeros(K.CONTACT_OUT_FIELDS),
+                          2, 1e-3, 1e-3, False)
+        ends_clear = min(ct_state[0, K.S_DIST], ct_state[1, K.S_DIST]) >= r
+        if min(dists) < r and ends_clear:
+            touched += 1
+            assert span_state[0, 0, K.S_SPAN_AT] == fractions[int(np.argmin(dists))]
+            assert span_lam[0, 0] > 0.0
+        elif min(dists) >= r:
+            assert span_lam[0, 0] == 0.0
+    assert touched >= 20
