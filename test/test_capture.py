@@ -115,6 +115,18 @@ def test_verdicts_on_scripted_series():
     assert v.closure.passed is False and v.closure.time_s == 2.0
     assert "beyond it again from t = 3.00 s to the end" in v.closure.evidence
     assert "again" not in evaluate_capture(slipped, 3.0, scenario, geometry).closure.evidence
+    # with the tether's parts, it says where the reel-in took its tether from, from the start
+    # of the closure phase (t = 1 s) to the first node on the near side (t = 4 s)
+    assert "perimeter parts" not in v.closure.evidence      # a recording without the columns
+    parts = {"main": [30, 30, 28, 26, 25, 25, 25], "diagonal": [15, 15, 15, 14, 10, 8, 8],
+             "perimeter": [44, 44, 43, 42, 42, 40, 38]}
+    for k, shift in enumerate((0.0, 1.0)):
+        for name, values in parts.items():
+            slipped[f"tether{k}_{name}_m"] = np.asarray(values, float) + shift
+    v = evaluate_capture(slipped, 3.0, scenario, geometry)
+    assert ("from t = 1.00 to 4.00 s the winch took in 12.0 and 12.0 m of tether: the perimeter "
+            "parts gave 2.0 and 2.0 m, the diagonals 5.0 and 5.0 m, the main segments 5.0 and "
+            "5.0 m") in v.closure.evidence
     # contained means enclosed from some moment of the closure phase to the end: a net that
     # lost the target for a while and closed round it again contains it from then on, and
     # the evidence names the loss; one that is not enclosed at the end does not

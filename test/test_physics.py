@@ -105,8 +105,8 @@ def test_reeling_in_shortens_the_perimeter_part_by_the_reeled_length():
             n = sim.ch_n[t]
             k = int(np.nonzero((sim.ch_pt[t, :n] == sim.net.center_node)
                                & sim.ch_ring[t, :n])[0][0])
-            beyond = float(sim.sp_rest[t, :k].sum())
-            main_rest = sim.tether_lengths_m()[t] - beyond
+            main_rest, diagonal, perimeter = sim.tether_parts_m()[t]
+            beyond = float(diagonal + perimeter)
             main_geometric = np.linalg.norm(np.diff(sim.tether_points(t)[k:], axis=0),
                                             axis=1).sum()
             return beyond, main_rest - main_geometric
@@ -126,6 +126,36 @@ def test_reeling_in_shortens_the_perimeter_part_by_the_reeled_length():
         assert length0 - sim.tether_lengths_m() == pytest.approx(1.0, rel=1e-9)
         assert sim.tether_particle_count() < count0  # sections really went onto the drum
         assert taut_samples >= 5
+
+
+@pytest.mark.parametrize("configuration, sides", [("double", 2), ("single", 4)])
+@pytest.mark.parametrize("layout, fraction", [("folded", 1.0), ("threaded", 0.0),
+                                              ("partial", 0.475)])
+def test_a_tether_starts_with_its_route_in_its_parts(configuration, sides, layout, fraction):
+    """At launch the diagonal part holds the centre-to-corner length and the perimeter part
+    the sides the tether runs round: deployed (L / sqrt 2 and `sides` L) in the folded layout,
+    the stowed net's (alpha times those) in the threaded one, and the `partial` fraction of
+    the difference between; the main part is the winch leg, the same in every layout."""
+    with _sim(configuration, tether__initial_layout=layout,
+              tether__partial_fold_fraction=fraction) as sim:
+        side_m = sim.scenario.net.side_length_m
+        alpha = sim.scenario.initial_conditions.stowing_ratio
+        scale = alpha + fraction * (1.0 - alpha)
+        chaser_distance_m = sim.scenario.initial_conditions.chaser_distance_m
+        for main, diagonal, perimeter in sim.tether_parts_m():
+            assert diagonal == pytest.approx(scale * side_m / np.sqrt(2.0), rel=1e-9)
+            assert perimeter == pytest.approx(scale * sides * side_m, rel=1e-9)
+            # the winch leg: from where the tether leaves the drum (below the chaser's bottom
+            # face by the drum's diameter and the tether's radius) straight to the stowed net
+            exit_m = 2.0 * sim.scenario.winch.radius_m + sim.scenario.tether.radius_m
+            assert main == pytest.approx(chaser_distance_m - exit_m, rel=1e-9)
+
+
+def test_the_tether_parts_of_center_are_all_main():
+    with _sim("center") as sim:
+        parts = sim.tether_parts_m()
+        assert parts[0, 0] == sim.tether_lengths_m()[0]
+        assert np.isnan(parts[0, 1:]).all()
 
 
 @pytest.mark.parametrize("particle_kg", [1e-3, 1e-4])

@@ -21,7 +21,7 @@ from .capture_criteria import (CaptureVerdicts, enclosure_fraction_compiled, eva
                                far_side_heights_m, net_triangles)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
-from .simulation import Simulation, energy_created_j
+from .simulation import TETHER_PARTS, Simulation, energy_created_j
 from .target_model import TargetGeometry
 from .tether_model import transverse_stability_limit_n
 
@@ -237,6 +237,11 @@ class _Sampler:
         self.add("tether_length_max_m", lengths.max())
         self.add("tether_length_min_m", lengths.min())
         self.add("tether_rate_m_s", float(sim.tether_rates_m_s()[0]))
+        # where the tether is: main, diagonal and perimeter part of each (they sum to L_t);
+        # what the reel-in takes out of the perimeter is what closes the net
+        for t, parts in enumerate(sim.tether_parts_m()):
+            for name, value in zip(TETHER_PARTS, parts):
+                self.add(f"tether{t}_{name}_m", value)
         self.add("tether_max_tension_n", sim.tether_max_tension_n().max())
         self.add("tether_excess_stretch", sim.tether_excess_stretch().max())
         self.add("chaser_x_m", pos[0])

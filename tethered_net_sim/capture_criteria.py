@@ -21,6 +21,7 @@ The thesis states them qualitatively; here each is a verdict with the evidence t
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -118,6 +119,28 @@ def far_side_heights_m(points_m: np.ndarray, target_m: np.ndarray,
     return (np.asarray(points_m) - target_m) @ axis
 
 
+def _reel_in_sources(series: dict[str, np.ndarray], k0: int, k1: int) -> str:
+    """Evidence: how much tether each part (main, diagonal, perimeter) of each tether gave up
+    between samples k0 and k1. Empty for a recording without the part columns (before
+    2026-12-24) or a configuration without a perimeter part."""
+    tethers = []
+    while f"tether{len(tethers)}_perimeter_m" in series:
+        tethers.append(len(tethers))
+    given = {part: [float(series[f"tether{k}_{part}_m"][k0] - series[f"tether{k}_{part}_m"][k1])
+                    for k in tethers] for part in ("main", "diagonal", "perimeter")}
+    if not tethers or any(math.isnan(v) for v in given["perimeter"]):
+        return ""
+    total = [sum(given[part][i] for part in given) for i in range(len(tethers))]
+
+    def each(values: list[float]) -> str:
+        return " and ".join(f"{v:.1f}" for v in values) + " m"
+
+    return (f"; from t = {series['time_s'][k0]:.2f} to {series['time_s'][k1]:.2f} s the winch "
+            f"took in {each(total)} of tether: the perimeter parts gave {each(given['perimeter'])}, "
+            f"the diagonals {each(given['diagonal'])}, the main segments {each(given['main'])} "
+            f"(the thesis' mechanism closes the net by what the perimeter gives)")
+
+
 def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | None,
                      scenario: Scenario, geometry: TargetGeometry | None) -> CaptureVerdicts:
     t = series["time_s"]
@@ -152,12 +175,14 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
         k_again = k0 + int(near[-1]) + 1
         again = (f"; the whole perimeter is beyond it again from t = {t[k_again]:.2f} s to the "
                  f"end")
+    # where the reel-in took its tether from, up to the first node on the near side (or the end)
+    k_judge = k0 + int(near[0]) if len(near) else len(t) - 1
     closure = Verdict(
         h_worst > 0.0, float(t[k_worst]),
         f"closure phase from t = {t0:.2f} s; lowest perimeter node {h_worst:+.3f} m beyond the "
         f"target's centre plane at t = {t[k_worst]:.2f} s"
         + (" (on the near side: the perimeter came back over the target)" if h_worst <= 0
-           else "") + share + again)
+           else "") + share + again + _reel_in_sources(series, k0, k_judge))
 
     # slip-off: the area grows again after it started to close
     rise = scenario.metrics.slip_area_increase

@@ -59,8 +59,16 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     ax.legend(loc="best", fontsize=8)
     ax = axes[1]
     ax.plot(t, s["tether_length_max_m"], label="L_t (longest tether)")
+    # the part of L_t around the perimeter: what closes the net (absent from old recordings)
+    k = 0
+    while f"tether{k}_perimeter_m" in s:
+        if np.isfinite(s[f"tether{k}_perimeter_m"]).any():
+            ax.plot(t, s[f"tether{k}_perimeter_m"], linewidth=0.8,
+                    label=f"perimeter part, tether {k}")
+        k += 1
     for level, style in ((36.0, "--"), (33.0, ":")):
         ax.axhline(level, color="grey", linestyle=style, linewidth=0.8)
+    ax.legend(loc="best", fontsize=8)
     ax.set_ylabel(r"$L_t$ (m)")
     ax.set_title("(b) tether length (dashed 36 m, dotted 33 m: gain-scheduling thresholds)")
     ax = axes[2]

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import metrics
 from .scenario import Scenario
-from .simulation import Simulation, energy_created_j
+from .simulation import TETHER_PARTS, Simulation, energy_created_j
 
 # Fig 3.3: points on the first half of the perimeter, as fractions of the whole perimeter
 PERIMETER_POINTS = {"A": 0.0, "B": 0.1, "C": 0.2, "D": 0.3, "E": 0.4}
@@ -80,6 +80,10 @@ class _Recorder:
             self._add(f"tether{t}_length_m", lengths[t])
             self._add(f"tether{t}_rate_m_s", rates[t])
             self._add(f"tether{t}_max_tension_n", tmax[t])
+        # main, diagonal and perimeter part of each tether (sum L_t; NaN where none)
+        for t, parts in enumerate(sim.tether_parts_m()):
+            for name, value in zip(TETHER_PARTS, parts):
+                self._add(f"tether{t}_{name}_m", value)
         for label, node in self.points.items():
             self._add(f"perimeter_tension_{label}_n", sim.tension_at_ring_n(0, node))
         for part, value in sim.energy_j().items():     # energy_total_j among them

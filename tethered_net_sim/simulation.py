@@ -97,6 +97,10 @@ def _check_tether_size(scenario: Scenario, n_net: int, n_tethers: int,
             f"{MAX_PARTICLES:,} this simulator allocates", "tether.section_length_m")
 
 
+# the parts of a closing-mechanism tether, from the drum out (Simulation.tether_parts_m)
+TETHER_PARTS = ("main", "diagonal", "perimeter")
+
+
 class Simulation:
     """One tethered-net system, stepped at a fixed time step; deterministic."""
 
@@ -436,6 +440,28 @@ class Simulation:
             n = self.ch_n[t]
             out[t] = self.sp_rest[t, : n - 2].sum() + self.anchor_base[t] - \
                 self.winch_radius_m * theta
+        return out
+
+    def tether_parts_m(self) -> np.ndarray:
+        """(n_tethers, 3): the unstretched tether in each part of the closing mechanism,
+        main (drum to the centre ring), diagonal (centre ring to the next ring: a corner)
+        and perimeter (from there to the attachment); the three sum to L_t. They say where
+        a reel-in takes its tether from: the thesis' mechanism (section 2.2) closes the net
+        only by what comes out of the perimeter. A tether with fewer than two rings
+        (`center`) has all of it in `main` and NaN in the others."""
+        out = np.full((self.n_tethers, 3), np.nan)
+        lengths = self.tether_lengths_m()
+        for t in range(self.n_tethers):
+            n = int(self.ch_n[t])
+            rings = np.nonzero(self.ch_ring[t, :n])[0]
+            if len(rings) < 2:
+                out[t, 0] = lengths[t]
+                continue
+            rest = self.sp_rest[t]
+            centre, corner = int(rings[-1]), int(rings[-2])   # attachment first
+            out[t, 2] = rest[:corner].sum()
+            out[t, 1] = rest[corner:centre].sum()
+            out[t, 0] = lengths[t] - out[t, 1] - out[t, 2]
         return out
 
     def tether_rates_m_s(self) -> np.ndarray:
