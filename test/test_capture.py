@@ -450,6 +450,13 @@ def test_station_keeping_holds_the_spooling_limits_and_the_chaser(station_keepin
     s = r.series
     z = s["chaser_z_m"][s["time_s"] >= held[0] + 0.1]
     assert -0.30 < f["chaser_dz_m"] < -0.25 and np.ptp(z) < 1e-6
+    # the closing mechanism closes: the winch takes in about 58 m of each tether, and the
+    # tether round the mouth (the perimeter parts) ends at under half of its length when
+    # closing began (shipped: 81.4 to 11.6 m); the figure is the columns' sum
+    k0 = int(np.argmax(s["closing"] > 0.5))
+    assert f["mouth_tether_closure_start_m"] == pytest.approx(
+        s["tether0_perimeter_m"][k0] + s["tether1_perimeter_m"][k0], rel=1e-12)
+    assert f["mouth_tether_end_m"] < 0.5 * f["mouth_tether_closure_start_m"]
 
 
 def test_station_keeping_then_holds_the_tether_length(station_keeping_run):
@@ -466,8 +473,8 @@ def test_station_keeping_then_holds_the_tether_length(station_keeping_run):
     assert abs(lt[-1] - lt[0]) / (t[after][-1] - t[after][0]) < 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="closure is not reproduced: the reel-in swings the corner "
-                   "rings back over the target (README: capture, issue #3)")
+@pytest.mark.xfail(strict=True, reason="closure is not reproduced: the reel-in lifts the mouth "
+                   "up round the target before it has closed (README: capture, issue #3)")
 def test_station_keeping_ends_in_closure_and_containment(station_keeping_run):
     """Issue #3 / thesis Fig 4.8: the gain-scheduled law with station keeping closes the net
     round the target (the perimeter stays beyond it for the whole closure phase) and contains

@@ -126,6 +126,11 @@ class CaptureResult:
             # when a net ring was reeled up to the drum, which then stopped (None: never)
             "ring_at_drum_s": first_finite(s.get("ring_at_drum_s")),
             "mouth_area_ratio_end": float(area[-1]),
+            # the tether round the mouth (all perimeter parts): what the reel-in has left to
+            # close, when closing starts and at the end (the target's girth is its least)
+            "mouth_tether_closure_start_m": _mouth_tether_m(
+                s, int(np.argmax(s["closing"] > 0.5)) if (s["closing"] > 0.5).any() else None),
+            "mouth_tether_end_m": _mouth_tether_m(s, len(t) - 1),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
         }
@@ -173,6 +178,16 @@ def chaser_target_contact_s(t: np.ndarray, series: dict[str, np.ndarray],
     if carried is not None:
         return carried
     return _first_time(t, series.get("chaser_target_gap_m"), lambda g: g <= 0.0)
+
+
+def _mouth_tether_m(series: dict[str, np.ndarray], k: int | None) -> float | None:
+    """Sum of the tethers' perimeter parts at sample k; None without them (a configuration
+    without rings, a recording made before 2026-12-24)."""
+    parts = [v for key, v in series.items() if key.startswith("tether")
+             and key.endswith("_perimeter_m")]
+    if k is None or not parts or not all(np.isfinite(v[k]) for v in parts):
+        return None
+    return float(sum(v[k] for v in parts))
 
 
 def first_finite(values: np.ndarray | None) -> float | None:
