@@ -18,7 +18,7 @@ import numpy as np
 from controllers import FreeWinch, Measurement, WinchCommand, make_law, make_station_keeping
 
 from .capture_criteria import (CaptureVerdicts, enclosure_fraction_compiled, evaluate_capture,
-                               far_side_heights_m, net_triangles)
+                               far_side_heights_m, net_triangles, tether_part_columns)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import TETHER_PARTS, Simulation, energy_created_j
@@ -183,8 +183,7 @@ def chaser_target_contact_s(t: np.ndarray, series: dict[str, np.ndarray],
 def _mouth_tether_m(series: dict[str, np.ndarray], k: int | None) -> float | None:
     """Sum of the tethers' perimeter parts at sample k; None without them (a configuration
     without rings, a recording made before 2026-12-24)."""
-    parts = [v for key, v in series.items() if key.startswith("tether")
-             and key.endswith("_perimeter_m")]
+    parts = tether_part_columns(series, "perimeter")
     if k is None or not parts or not all(np.isfinite(v[k]) for v in parts):
         return None
     return float(sum(v[k] for v in parts))

@@ -119,18 +119,24 @@ def far_side_heights_m(points_m: np.ndarray, target_m: np.ndarray,
     return (np.asarray(points_m) - target_m) @ axis
 
 
+def tether_part_columns(series: dict[str, np.ndarray], part: str) -> list[np.ndarray]:
+    """The series columns `tether<k>_<part>_m` (part: main, diagonal, perimeter), tether 0
+    first; empty for a recording made before they existed (2026-12-24)."""
+    columns = []
+    while f"tether{len(columns)}_{part}_m" in series:
+        columns.append(series[f"tether{len(columns)}_{part}_m"])
+    return columns
+
+
 def _reel_in_sources(series: dict[str, np.ndarray], k0: int, k1: int) -> str:
     """Evidence: how much tether each part (main, diagonal, perimeter) of each tether gave up
-    between samples k0 and k1. Empty for a recording without the part columns (before
-    2026-12-24) or a configuration without a perimeter part."""
-    tethers = []
-    while f"tether{len(tethers)}_perimeter_m" in series:
-        tethers.append(len(tethers))
-    given = {part: [float(series[f"tether{k}_{part}_m"][k0] - series[f"tether{k}_{part}_m"][k1])
-                    for k in tethers] for part in ("main", "diagonal", "perimeter")}
-    if not tethers or any(math.isnan(v) for v in given["perimeter"]):
+    between samples k0 and k1. Empty for a recording without the part columns or a
+    configuration without a perimeter part."""
+    given = {part: [float(c[k0] - c[k1]) for c in tether_part_columns(series, part)]
+             for part in ("main", "diagonal", "perimeter")}
+    if not given["perimeter"] or any(math.isnan(v) for v in given["perimeter"]):
         return ""
-    total = [sum(given[part][i] for part in given) for i in range(len(tethers))]
+    total = [sum(values) for values in zip(*given.values())]
 
     def each(values: list[float]) -> str:
         return " and ".join(f"{v:.1f}" for v in values) + " m"

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .capture import CaptureResult, Snapshot  # noqa: E402
+from .capture_criteria import tether_part_columns  # noqa: E402
 from .target_model import TargetGeometry  # noqa: E402
 
 # how each event is drawn: the thesis marks spool-out with a black and closure with a red
@@ -60,12 +61,9 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     ax = axes[1]
     ax.plot(t, s["tether_length_max_m"], label="L_t (longest tether)")
     # the part of L_t around the perimeter: what closes the net (absent from old recordings)
-    k = 0
-    while f"tether{k}_perimeter_m" in s:
-        if np.isfinite(s[f"tether{k}_perimeter_m"]).any():
-            ax.plot(t, s[f"tether{k}_perimeter_m"], linewidth=0.8,
-                    label=f"perimeter part, tether {k}")
-        k += 1
+    for k, column in enumerate(tether_part_columns(s, "perimeter")):
+        if np.isfinite(column).any():
+            ax.plot(t, column, linewidth=0.8, label=f"perimeter part, tether {k}")
     for level, style in ((36.0, "--"), (33.0, ":")):
         ax.axhline(level, color="grey", linestyle=style, linewidth=0.8)
     ax.legend(loc="best", fontsize=8)
