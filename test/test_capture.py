@@ -9,7 +9,8 @@ import pytest
 from _ensemble import check_cli_writes_the_ensemble, check_samples_of_the_launch
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_criteria import (ENCLOSED_FRACTION, enclosure_fraction,
-                                               evaluate_capture, net_triangles)
+                                               enclosure_rays, evaluate_capture, net_triangles,
+                                               open_side_cosine)
 from tethered_net_sim.cli import main
 from tethered_net_sim.ensemble import member_scenarios
 from tethered_net_sim.scenario import load_scenario
@@ -49,7 +50,8 @@ def test_compiled_enclosure_fraction_is_the_numpy_one():
     """The runs sample the compiled twin; it must give the reference's value exactly (a
     count of rays over 256), on the known shapes above, 40 crumpled ones (random offsets
     of 0.2-2 m per node) and 20 flat nets 0.5-20 m away, about random centres (seeded)."""
-    from tethered_net_sim.capture_criteria import enclosure_fraction_compiled
+    from tethered_net_sim.capture_criteria import (enclosure_fraction_compiled, enclosure_rays,
+                                                   enclosure_rays_compiled)
 
     tris = net_triangles(N)
     rng = np.random.default_rng(7)
@@ -72,9 +74,25 @@ def test_compiled_enclosure_fraction_is_the_numpy_one():
         centre = rng.normal(scale=1.0, size=3)
         ref = enclosure_fraction(pts, tris, centre)
         assert enclosure_fraction_compiled(pts, tris, centre) == ref
+        # and ray by ray (the open side is read from the flags)
+        assert np.array_equal(enclosure_rays_compiled(pts, tris, centre),
+                              enclosure_rays(pts, tris, centre))
         values.append(ref)
     # the cases are not all alike: open and closed nets, and many values between
     assert min(values) < 0.05 and max(values) > 0.95 and len(set(values)) > 20
+
+
+def test_the_open_side_is_where_the_rays_miss():
+    """A flat net 1 m above the point covers nearly the upper half of the directions, so the
+    ones that miss are the lower half and a band near the horizon: their mean cosine with
+    +z is about -0.47 (the lower hemisphere's -1/2, diluted by the band), and exactly the
+    opposite with -z. A net closed round the point leaves no side open."""
+    tris = net_triangles(N)
+    hit = enclosure_rays(_flat_net(1.0), tris, np.zeros(3))
+    up = open_side_cosine(hit, np.array([0.0, 0.0, 3.0]))     # the length does not matter
+    assert -0.5 < up < -0.4
+    assert open_side_cosine(hit, np.array([0.0, 0.0, -1.0])) == -up
+    assert np.isnan(open_side_cosine(np.ones_like(hit), np.array([0.0, 0.0, 1.0])))
 
 
 def _series(area, heights, closing, cover):
@@ -138,6 +156,11 @@ def test_verdicts_on_scripted_series():
                                                           0.89]))
     v = evaluate_capture(lost_at_end, 3.0, scenario, geometry)
     assert v.containment.passed is False and v.containment.time_s == 6.0
+    assert "mean cosine" not in v.containment.evidence     # a recording without the column
+    lost_at_end["enclosure_open_toward_chaser"] = np.array([np.nan] * 6 + [-0.74])
+    v = evaluate_capture(lost_at_end, 3.0, scenario, geometry)
+    assert "make a mean cosine of -0.74 with the direction to the chaser" in (
+        v.containment.evidence)
     never = evaluate_capture(_series([0.9] * 3, [1] * 3, [0] * 3, [0.1] * 3), None, scenario,
                              geometry)
     assert never.first_contact.passed is False and never.closure.passed is None

@@ -17,8 +17,9 @@ import numpy as np
 
 from controllers import FreeWinch, Measurement, WinchCommand, make_law, make_station_keeping
 
-from .capture_criteria import (CaptureVerdicts, enclosure_fraction_compiled, evaluate_capture,
-                               far_side_heights_m, net_triangles, tether_part_columns)
+from .capture_criteria import (CaptureVerdicts, enclosure_rays_compiled, evaluate_capture,
+                               far_side_heights_m, net_triangles, open_side_cosine,
+                               tether_part_columns)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import TETHER_PARTS, Simulation, energy_created_j
@@ -223,7 +224,7 @@ class _Sampler:
         # the enclosure test costs ~10 ms: once a second of simulated time
         self.enclosure_every = sim.scenario.simulation.samples_per_second
         self.n_samples = 0
-        self._cover_ahead: tuple[int, float] | None = None
+        self._cover_ahead: tuple[int, tuple[float, float]] | None = None
         self.columns: dict[str, list[float]] = {}
         self.lengths: list[np.ndarray] = []
 
@@ -270,14 +271,17 @@ class _Sampler:
         self.add("perimeter_far_side_min_m", heights.min())
         # how much of the perimeter is beyond the plane: says how far a failed closure failed
         self.add("perimeter_far_side_fraction", float((heights > 0.0).mean()))
-        cover = math.nan
+        cover, open_side = math.nan, math.nan
         if self.n_samples % self.enclosure_every == 0:
             ahead = self._cover_ahead
-            cover = (ahead[1] if ahead is not None and ahead[0] == sim.step_count
-                     else self._enclosure())
+            cover, open_side = (ahead[1] if ahead is not None and ahead[0] == sim.step_count
+                                else self._enclosure())
         self._cover_ahead = None
         self.n_samples += 1
         self.add("enclosure_fraction", cover)
+        # where the net is open, seen from the target (capture_criteria.open_side_cosine): the
+        # mean cosine of the missed directions with the direction to the chaser
+        self.add("enclosure_open_toward_chaser", open_side)
         # how near the chaser is to the debris (negative: PyBullet has them in contact)
         self.add("chaser_target_gap_m", rigid.chaser_target_gap_m())
         # the step they first touched (NaN before): carries the event, which can fall between
@@ -306,10 +310,12 @@ class _Sampler:
         if self.n_samples % self.enclosure_every == 0:
             self._cover_ahead = (self.sim.step_count, self._enclosure())
 
-    def _enclosure(self) -> float:
+    def _enclosure(self) -> tuple[float, float]:
+        """Enclosure fraction and open side (the values of the two columns)."""
         sim = self.sim
-        return enclosure_fraction_compiled(sim.x[: sim.net.n_particles], self.triangles,
-                                  sim.rigid.target_position_m)
+        centre = sim.rigid.target_position_m
+        hit = enclosure_rays_compiled(sim.x[: sim.net.n_particles], self.triangles, centre)
+        return float(hit.mean()), open_side_cosine(hit, sim.rigid.position_m - centre)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.columns.items()}

@@ -60,6 +60,12 @@ def net_triangles(nodes_per_side: int) -> np.ndarray:
 def enclosure_fraction(positions_m: np.ndarray, triangles: np.ndarray,
                        centre_m: np.ndarray) -> float:
     """Fraction of directions from `centre_m` whose ray meets a net triangle (Moller-Trumbore)."""
+    return float(enclosure_rays(positions_m, triangles, centre_m).mean())
+
+
+def enclosure_rays(positions_m: np.ndarray, triangles: np.ndarray,
+                   centre_m: np.ndarray) -> np.ndarray:
+    """Per direction of `_DIRS`, whether its ray from `centre_m` meets a net triangle."""
     p0 = positions_m[triangles[:, 0]] - centre_m
     e1 = positions_m[triangles[:, 1]] - positions_m[triangles[:, 0]]
     e2 = positions_m[triangles[:, 2]] - positions_m[triangles[:, 0]]
@@ -74,19 +80,38 @@ def enclosure_fraction(positions_m: np.ndarray, triangles: np.ndarray,
     v = np.einsum("rk,tk->rt", _DIRS, qvec) * inv
     dist = np.einsum("tk,tk->t", qvec, e2)[None, :] * inv
     hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (dist > 0)
-    return float(hit.any(axis=1).mean())
+    return hit.any(axis=1)
+
+
+def enclosure_rays_compiled(positions_m: np.ndarray, triangles: np.ndarray,
+                            centre_m: np.ndarray) -> np.ndarray:
+    """`enclosure_rays`, compiled (kernels.enclosure_hits): the same flags, about a tenth of
+    the time; what a run samples once a simulated second."""
+    from .kernels import enclosure_hits
+
+    hit = np.zeros(_N_DIRECTIONS, dtype=np.bool_)
+    enclosure_hits(np.ascontiguousarray(positions_m, dtype=np.float64),
+                   np.ascontiguousarray(triangles, dtype=np.int64),
+                   np.ascontiguousarray(centre_m, dtype=np.float64), _DIRS, hit)
+    return hit
 
 
 def enclosure_fraction_compiled(positions_m: np.ndarray, triangles: np.ndarray,
                                 centre_m: np.ndarray) -> float:
-    """`enclosure_fraction`, compiled (kernels.enclosure_hits): the same value, about a tenth
-    of the time; what a run samples once a simulated second."""
-    from .kernels import enclosure_hits
+    """`enclosure_fraction`, compiled: the same value (a count of rays over 256)."""
+    return float(enclosure_rays_compiled(positions_m, triangles, centre_m).mean())
 
-    hits = enclosure_hits(np.ascontiguousarray(positions_m, dtype=np.float64),
-                          np.ascontiguousarray(triangles, dtype=np.int64),
-                          np.ascontiguousarray(centre_m, dtype=np.float64), _DIRS)
-    return hits / _N_DIRECTIONS
+
+def open_side_cosine(hit: np.ndarray, toward: np.ndarray) -> float:
+    """Where the net is open: the mean cosine between the directions whose rays miss it and
+    `toward` (unit or not). Towards the chaser, -1 says the gap faces away from it (a mouth
+    not closed beneath the target), +1 towards it (a net pulled off over the top); NaN
+    when every ray meets the net."""
+    missed = _DIRS[~np.asarray(hit, dtype=bool)]
+    if len(missed) == 0:
+        return math.nan
+    u = np.asarray(toward, dtype=np.float64)
+    return float((missed @ (u / np.linalg.norm(u))).mean())
 
 
 @dataclass(frozen=True)
@@ -145,6 +170,16 @@ def _reel_in_sources(series: dict[str, np.ndarray], k0: int, k1: int) -> str:
             f"took in {each(total)} of tether: the perimeter parts gave {each(given['perimeter'])}, "
             f"the diagonals {each(given['diagonal'])}, the main segments {each(given['main'])} "
             f"(the thesis' mechanism closes the net by what the perimeter gives)")
+
+
+def _open_side_note(series: dict[str, np.ndarray], k: int) -> str:
+    """Evidence: which way the net is open at sample k (absent from older recordings)."""
+    side = series.get("enclosure_open_toward_chaser")
+    if side is None or not np.isfinite(side[k]):
+        return ""
+    return (f"; there the directions that miss the net make a mean cosine of {side[k]:+.2f} "
+            f"with the direction to the chaser (-1: it is open away from the chaser, beneath "
+            f"the target; +1: towards it)")
 
 
 def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | None,
@@ -224,7 +259,8 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
             contain = Verdict(False, None,
                               f"the net never surrounded the target: at most "
                               f"{cover[idx].max():.0%} of directions from its centre meet the "
-                              f"net (needs {ENCLOSED_FRACTION:.0%})")
+                              f"net (needs {ENCLOSED_FRACTION:.0%})"
+                              + _open_side_note(series, int(idx[-1])))
         else:
             # the last unbroken stretch of enclosed samples; contained if it runs to the end
             first = int(np.argmax(enclosed))
@@ -249,5 +285,6 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
                                   f"enclosed at t = {t[idx[first]]:.1f} s but only "
                                   f"{cover[k_lost]:.0%} of directions meet the net at "
                                   f"t = {t[k_lost]:.1f} s, and {cover[idx[-1]]:.0%} at the "
-                                  f"end (needs {ENCLOSED_FRACTION:.0%})")
+                                  f"end (needs {ENCLOSED_FRACTION:.0%})"
+                                  + _open_side_note(series, int(idx[-1])))
     return CaptureVerdicts(contact, closure, slip, contain)

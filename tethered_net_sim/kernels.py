@@ -1680,11 +1680,11 @@ def explicit_spring_step(x, v, inv_m, nc_i, nc_j, nc_rest, nc_k, nc_c, force, dt
 
 
 @njit(cache=True)
-def enclosure_hits(positions, triangles, centre, dirs):
-    """Number of the rays `dirs` from `centre` that meet a triangle of the net: the compiled
-    twin of `capture_criteria.enclosure_fraction` (numpy, all rays against all triangles,
-    about 25 ms a call on the 23 x 23 net), with the same arithmetic, each ray stopping at
-    its first hit (about 2.7 ms)."""
+def enclosure_hits(positions, triangles, centre, dirs, hit):
+    """Number of the rays `dirs` from `centre` that meet a triangle of the net, and in `hit`
+    (one flag a ray) which: the compiled twin of `capture_criteria.enclosure_rays` (numpy,
+    all rays against all triangles, about 25 ms a call on the 23 x 23 net), with the same
+    arithmetic, each ray stopping at its first hit (about 2.7 ms)."""
     n_tri = triangles.shape[0]
     p0 = np.empty((n_tri, 3))
     e1 = np.empty((n_tri, 3))
@@ -1707,6 +1707,7 @@ def enclosure_hits(positions, triangles, centre, dirs):
         q[t, 2] = tx * e1[t, 1] - ty * e1[t, 0]
     hits = 0
     for r in range(dirs.shape[0]):
+        hit[r] = False
         dx = dirs[r, 0]
         dy = dirs[r, 1]
         dz = dirs[r, 2]
@@ -1727,5 +1728,6 @@ def enclosure_hits(positions, triangles, centre, dirs):
             dist = (q[t, 0] * e2[t, 0] + q[t, 1] * e2[t, 1] + q[t, 2] * e2[t, 2]) * inv
             if dist > 0.0:
                 hits += 1
+                hit[r] = True
                 break
     return hits
