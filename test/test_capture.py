@@ -159,8 +159,8 @@ def test_verdicts_on_scripted_series():
     assert "mean cosine" not in v.containment.evidence     # a recording without the column
     lost_at_end["enclosure_open_toward_chaser"] = np.array([np.nan] * 6 + [-0.74])
     v = evaluate_capture(lost_at_end, 3.0, scenario, geometry)
-    assert "make a mean cosine of -0.74 with the direction to the chaser" in (
-        v.containment.evidence)
+    assert ("at t = 6.0 s the directions that miss the net make a mean cosine of -0.74 with "
+            "the direction to the chaser") in v.containment.evidence
     never = evaluate_capture(_series([0.9] * 3, [1] * 3, [0] * 3, [0.1] * 3), None, scenario,
                              geometry)
     assert never.first_contact.passed is False and never.closure.passed is None

@@ -177,9 +177,9 @@ def _open_side_note(series: dict[str, np.ndarray], k: int) -> str:
     side = series.get("enclosure_open_toward_chaser")
     if side is None or not np.isfinite(side[k]):
         return ""
-    return (f"; there the directions that miss the net make a mean cosine of {side[k]:+.2f} "
-            f"with the direction to the chaser (-1: it is open away from the chaser, beneath "
-            f"the target; +1: towards it)")
+    return (f"; at t = {series['time_s'][k]:.1f} s the directions that miss the net make a mean "
+            f"cosine of {side[k]:+.2f} with the direction to the chaser (-1: it is open away "
+            f"from the chaser, beneath the target; +1: towards it)")
 
 
 def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | None,
