@@ -83,14 +83,15 @@ class CaptureResult:
         lt = s["tether_length_max_m"]
         rate = s["tether_rate_m_s"]
         area = s["mouth_area_ratio"]
+        closing = s["closing"] > 0.5
+        k_close = int(np.argmax(closing)) if closing.any() else None   # closure phase starts
         return {
             "first_contact_s": self.first_contact_time_s,
             # how open the net meets the target (the thesis chose d_target for about 0.6,
             # section 4.1.3) and how open it still is when the winch starts closing it
             "mouth_area_ratio_first_contact": _value_from(t, area, self.first_contact_time_s),
             "mouth_area_ratio_closure_start": _value_from(
-                t, area, float(t[int(np.argmax(s["closing"] > 0.5))])
-                if (s["closing"] > 0.5).any() else None),
+                t, area, float(t[k_close]) if k_close is not None else None),
             "chaser_dz_m": float(s["chaser_z_m"][-1] - z0),
             "tether_length_end_m": float(lt[-1]),
             "tether_length_min_m": float(lt.min()),
@@ -129,8 +130,7 @@ class CaptureResult:
             "mouth_area_ratio_end": float(area[-1]),
             # the tether round the mouth (all perimeter parts): what the reel-in has left to
             # close, when closing starts and at the end (the target's girth is its least)
-            "mouth_tether_closure_start_m": _mouth_tether_m(
-                s, int(np.argmax(s["closing"] > 0.5)) if (s["closing"] > 0.5).any() else None),
+            "mouth_tether_closure_start_m": _mouth_tether_m(s, k_close),
             "mouth_tether_end_m": _mouth_tether_m(s, len(t) - 1),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
