@@ -8,9 +8,10 @@ import pytest
 
 from _ensemble import check_cli_writes_the_ensemble, check_samples_of_the_launch
 from tethered_net_sim.capture import run_capture
-from tethered_net_sim.capture_criteria import (ENCLOSED_FRACTION, enclosure_fraction,
-                                               enclosure_rays, evaluate_capture, net_triangles,
-                                               open_side_cosine)
+from tethered_net_sim.capture_criteria import (ENCLOSED_FRACTION, corner_sag_m,
+                                               enclosure_fraction, enclosure_rays,
+                                               evaluate_capture, far_side_heights_m,
+                                               net_triangles, open_side_cosine)
 from tethered_net_sim.cli import main
 from tethered_net_sim.ensemble import member_scenarios
 from tethered_net_sim.scenario import load_scenario
@@ -93,6 +94,34 @@ def test_the_open_side_is_where_the_rays_miss():
     assert -0.5 < up < -0.4
     assert open_side_cosine(hit, np.array([0.0, 0.0, -1.0])) == -up
     assert np.isnan(open_side_cosine(np.ones_like(hit), np.array([0.0, 0.0, 1.0])))
+
+
+def test_corner_sag_is_how_far_the_corners_hang_beyond_the_edge_middles():
+    """A level net has none; one draped as z = -5 - c r^2 (the chaser straight above, so the
+    height beyond the target is -z) hangs its corners (r^2 = 2 (L/2)^2) c (L/2)^2 beyond the
+    middles of its edges (r^2 = (L/2)^2): 6.05 m for the 22 m net at c = 0.05. With an odd
+    number of meshes a side the middle falls between two nodes, whose mean is taken: a 7 m
+    net of 1 m mesh gives c (3.5^2 + 3.5^2 - 3.5^2 - 0.5^2) = 0.6 m."""
+    from tethered_net_sim.net_model import perimeter_order
+
+    target, chaser = np.zeros(3), np.array([0.0, 0.0, 30.0])
+    for n, side_m, sag_m in ((23, 22.0, 6.05), (8, 7.0, 0.6)):
+        s = np.linspace(-side_m / 2, side_m / 2, n)
+        i, j = np.meshgrid(s, s, indexing="ij")
+        x, y = i.ravel(), j.ravel()
+        level = np.stack([x, y, np.full(n * n, -5.0)], axis=1)
+        per = perimeter_order(n)
+        heights = far_side_heights_m(level[per], target, chaser)
+        assert corner_sag_m(heights, n) == pytest.approx(0.0, abs=1e-12)
+        draped = level.copy()
+        draped[:, 2] -= 0.05 * (x ** 2 + y ** 2)
+        heights = far_side_heights_m(draped[per], target, chaser)
+        assert corner_sag_m(heights, n) == pytest.approx(sag_m, rel=1e-12)
+        # turned over (corners nearest the chaser) the sign turns
+        lifted = level.copy()
+        lifted[:, 2] += 0.05 * (x ** 2 + y ** 2)
+        assert corner_sag_m(far_side_heights_m(lifted[per], target, chaser), n) == \
+            pytest.approx(-sag_m, rel=1e-12)
 
 
 def _series(area, heights, closing, cover):

@@ -17,9 +17,9 @@ import numpy as np
 
 from controllers import FreeWinch, Measurement, WinchCommand, make_law, make_station_keeping
 
-from .capture_criteria import (CaptureVerdicts, enclosure_rays_compiled, evaluate_capture,
-                               far_side_heights_m, net_triangles, open_side_cosine,
-                               tether_part_columns)
+from .capture_criteria import (CaptureVerdicts, corner_sag_m, enclosure_rays_compiled,
+                               evaluate_capture, far_side_heights_m, net_triangles,
+                               open_side_cosine, tether_part_columns)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import TETHER_PARTS, Simulation, energy_created_j
@@ -271,6 +271,9 @@ class _Sampler:
         self.add("perimeter_far_side_min_m", heights.min())
         # how much of the perimeter is beyond the plane: says how far a failed closure failed
         self.add("perimeter_far_side_fraction", float((heights > 0.0).mean()))
+        # the mouth's crown: corners hanging beyond the edge middles (they swing on round the
+        # target after the net's centre has stopped on it)
+        self.add("mouth_corner_sag_m", corner_sag_m(heights, sim.net.nodes_per_side))
         cover, open_side = math.nan, math.nan
         if self.n_samples % self.enclosure_every == 0:
             ahead = self._cover_ahead

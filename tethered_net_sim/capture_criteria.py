@@ -144,6 +144,21 @@ def far_side_heights_m(points_m: np.ndarray, target_m: np.ndarray,
     return (np.asarray(points_m) - target_m) @ axis
 
 
+def corner_sag_m(heights_m: np.ndarray, nodes_per_side: int) -> float:
+    """How far the net's corners hang beyond the middles of its edges: the mean of the four
+    corners' `far_side_heights_m` less that of the four edge middles (perimeter heights in
+    `net_model.perimeter_order`; an edge with no middle node takes the mean of the two
+    nearest). 0 for a level mouth; positive for the crown a square net draped over the
+    target makes, corners lowest. A reel-in lifts such corners before it can draw the
+    mouth in (README: capture, why closure fails)."""
+    e = nodes_per_side - 1
+    h = np.asarray(heights_m)
+    corners = h[0:4 * e:e]
+    lo, hi = e // 2, (e + 1) // 2
+    middles = 0.5 * (h[lo:4 * e:e] + h[hi:4 * e:e])
+    return float(corners.mean() - middles.mean())
+
+
 def tether_part_columns(series: dict[str, np.ndarray], part: str) -> list[np.ndarray]:
     """The series columns `tether<k>_<part>_m` (part: main, diagonal, perimeter), tether 0
     first; empty for a recording made before they existed (2026-12-24)."""
