@@ -203,9 +203,10 @@ def free_run():
 
 @pytest.mark.parametrize("layout", [
     "folded", pytest.param("shipped", marks=pytest.mark.xfail(
-        strict=True, reason="with the captures' partial layout the jump shows in 1 of 5 "
-                            "launches (x0.94-1.86; folded: x1.40-2.51 in 5 of 5); why has not "
-                            "been traced (README: capture, thesis comparison)"))])
+        strict=True, reason="with the captures' partial layout the opening net draws one "
+                            "tether's perimeter through its rings, and the contact moves that "
+                            "load to the other tether: x0.98-1.24 (folded: x1.60-1.76; README: "
+                            "capture, thesis comparison)"))])
 def test_free_tether_capture_shows_the_impact(free_run, layout):
     """The thesis (Fig 4.3): the net reaches the target at t = 16.3 s, seen as a jump in the
     tether tension and a drop in the spooling rate. Here: first contact within 1 s of that, and
