@@ -510,6 +510,13 @@ def test_station_keeping_holds_the_spooling_limits_and_the_chaser(station_keepin
     assert f["mouth_tether_closure_start_m"] == pytest.approx(
         s["tether0_perimeter_m"][k0] + s["tether1_perimeter_m"][k0], rel=1e-12)
     assert f["mouth_tether_end_m"] < 0.5 * f["mouth_tether_closure_start_m"]
+    # the motion the closure starts against is the kinetic columns' sum there: a part of the
+    # system's energy (chaser, drum, target and strain hold the rest), which is below the
+    # launch's 9.39 J since the free drum does no work and the spool-out takes some back
+    # (shipped: 3.36 J of 3.38 J)
+    kinetic = sum(s[f"energy_{p}_j"][k0] for p in ("corner_masses", "net", "tethers"))
+    assert f["net_kinetic_energy_closure_start_j"] == pytest.approx(kinetic, rel=1e-12)
+    assert 0.0 < kinetic <= s["energy_total_j"][k0] < s["energy_total_j"][0]
 
 
 def test_station_keeping_then_holds_the_tether_length(station_keeping_run):

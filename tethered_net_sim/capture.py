@@ -27,6 +27,9 @@ from .target_model import TargetGeometry
 from .tether_model import transverse_stability_limit_n
 
 Progress = Callable[[float, float], None]
+# the kinetic-energy parts (Simulation.energy_j) sampled on their own: what moves round the
+# target and has to be brought to rest by the closure
+NET_KINETIC_PARTS = ("corner_masses", "net", "tethers")
 
 
 def measure(sim: Simulation) -> Measurement:
@@ -132,6 +135,8 @@ class CaptureResult:
             # close, when closing starts and at the end (the target's girth is its least)
             "mouth_tether_closure_start_m": _mouth_tether_m(s, k_close),
             "mouth_tether_end_m": _mouth_tether_m(s, len(t) - 1),
+            # the motion the closure starts against (the target is near rest then)
+            "net_kinetic_energy_closure_start_j": _net_kinetic_j(s, k_close),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
         }
@@ -179,6 +184,15 @@ def chaser_target_contact_s(t: np.ndarray, series: dict[str, np.ndarray],
     if carried is not None:
         return carried
     return _first_time(t, series.get("chaser_target_gap_m"), lambda g: g <= 0.0)
+
+
+def _net_kinetic_j(series: dict[str, np.ndarray], k: int | None) -> float | None:
+    """Kinetic energy of net, corner masses and tethers at sample k; None without the
+    columns (a recording made before 2026-12-24)."""
+    columns = [series.get(f"energy_{part}_j") for part in NET_KINETIC_PARTS]
+    if k is None or any(c is None for c in columns):
+        return None
+    return float(sum(c[k] for c in columns))
 
 
 def _mouth_tether_m(series: dict[str, np.ndarray], k: int | None) -> float | None:
@@ -303,7 +317,12 @@ class _Sampler:
             self.add(f"target_{axis}_m", tgt[k])
             self.add(f"target_v{axis}_m_s", tvel[k])
         # the energy budget: what the system holds, and what the winch has put in
-        self.add("energy_total_j", sim.energy_j()["total"])
+        energy = sim.energy_j()
+        self.add("energy_total_j", energy["total"])
+        # the motion of what the reel-in has to close: the net, its corner masses and the
+        # tethers still swing on round the target when closing starts (README: capture)
+        for part in NET_KINETIC_PARTS:
+            self.add(f"energy_{part}_j", energy[part])
         self.add("winch_work_j", sim.winch_work_j)
 
     def prepare(self) -> None:
