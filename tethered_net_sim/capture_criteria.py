@@ -148,9 +148,9 @@ def corner_sag_m(heights_m: np.ndarray, nodes_per_side: int) -> float:
     """How far the net's corners hang beyond the middles of its edges: the mean of the four
     corners' `far_side_heights_m` less that of the four edge middles (perimeter heights in
     `net_model.perimeter_order`; an edge with no middle node takes the mean of the two
-    nearest). 0 for a level mouth; positive for the crown a square net draped over the
-    target makes, corners lowest. A reel-in lifts such corners before it can draw the
-    mouth in (README: capture, why closure fails)."""
+    nearest). 0 for a level mouth; positive for the crown of a net wrapped over the target
+    with its corners furthest beyond it. A reel-in lifts such corners before it can draw
+    the mouth in (README: capture, why closure fails)."""
     e = nodes_per_side - 1
     h = np.asarray(heights_m)
     corners = h[0:4 * e:e]
