@@ -58,3 +58,28 @@ def test_malformed_series_names_the_series(tmp_path):
     del bad["distance_m"]
     with pytest.raises(ValueError, match="missing distance_m"):
         plot_deployment({"bad": bad}, tmp_path / "x.png")
+
+
+def capture_series(n: int = 40, drop_m: float = 0.0) -> dict[str, np.ndarray]:
+    t_s = np.linspace(0.0, 60.0, n)
+    return {"time_s": t_s, "winch_rate_rad_s": np.sin(t_s), "tether_length_max_m": 80.0 - t_s,
+            "winch_torque_n_m": np.abs(np.cos(t_s)), "chaser_z_m": -drop_m * t_s / 60.0,
+            "mouth_area_ratio": np.exp(-t_s / 20.0)}
+
+
+def test_capture_comparison_plot_overlays_the_scenarios(tmp_path):
+    from tethered_net_sim.capture_plots import plot_capture_comparison
+
+    out = plot_capture_comparison({"pd": capture_series(), "gain_scheduled": capture_series(
+        drop_m=7.7)}, tmp_path / "capture_all.png")
+    assert out == tmp_path / "capture_all.png"
+    assert_png(out)
+
+
+def test_capture_comparison_plot_names_the_series_that_lacks_a_column(tmp_path):
+    from tethered_net_sim.capture_plots import plot_capture_comparison
+
+    bad = capture_series()
+    del bad["winch_torque_n_m"]
+    with pytest.raises(ValueError, match="'old_bag': missing winch_torque_n_m"):
+        plot_capture_comparison({"pd": capture_series(), "old_bag": bad}, tmp_path / "x.png")

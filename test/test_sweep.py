@@ -155,6 +155,43 @@ def test_an_ensemble_over_two_jobs_is_the_ensemble_in_one_process(command, name,
     assert len({run["final_state_digest"] for run in reports[0]["runs"]}) == 3
 
 
+def _without_wall_time(value):
+    """A report with its wall-time figures (which differ from run to run) left out."""
+    if isinstance(value, dict):
+        return {k: _without_wall_time(v) for k, v in value.items()
+                if k not in ("wall_time_s", "real_time_factor")}
+    return value
+
+
+@pytest.mark.parametrize("command, files", [
+    ("deploy", ("series.csv", "indices.json")),
+    ("capture", ("series.csv", "commands.csv", "capture.json"))])
+def test_all_over_two_jobs_writes_what_one_process_writes(command, files, tmp_path, capsys):
+    """`all --jobs 2` runs the scenarios in two worker processes: the same series, byte for
+    byte, and the same printed report (less the wall times), in the scenarios' order."""
+    printed = []
+    for jobs in ("1", "2"):
+        assert cli.main([command, "all", "--duration", "0.3", "--jobs", jobs, "--json",
+                         "--quiet", "--out", str(tmp_path / jobs)]) == 0
+        printed.append(_without_wall_time(json.loads(capsys.readouterr().out)))
+    assert printed[0] == printed[1]
+    assert list(printed[1]) == list(printed[0])    # the scenarios' order
+    for name in printed[0]:
+        for file in files:
+            one = (tmp_path / "1" / name / file).read_bytes()
+            two = (tmp_path / "2" / name / file).read_bytes()
+            if file.endswith(".json"):      # these hold the run's wall time
+                one, two = (_without_wall_time(json.loads(b)) for b in (one, two))
+            assert one == two, (name, file)
+
+
+def test_capture_all_overlays_the_scenarios(tmp_path, capsys):
+    assert cli.main(["capture", "all", "--duration", "0.2", "--quiet", "--out",
+                     str(tmp_path)]) == 0
+    assert (tmp_path / "capture_all.png").read_bytes().startswith(b"\x89PNG")
+    assert "capture_all.png" in capsys.readouterr().out
+
+
 def test_runs_that_stop_in_worker_processes_are_kept_as_stopped_samples(tmp_path, capsys):
     """The drum paying out at 52 m/s exhausts the particle pool (test_deployment): in two
     workers, as in one process, each launch is kept with the reason."""

@@ -101,6 +101,46 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     return path
 
 
+# panels of the comparison figure: (column, y label, title); "chaser_dz" is chaser_z_m less
+# its first value
+_COMPARE_PANELS = (
+    ("winch_rate_rad_s", r"$\omega_w$ (rad/s), >0 reels in", "(a) winch angular velocity"),
+    ("tether_length_max_m", r"$L_t$ (m)", "(b) tether length (longest tether)"),
+    ("winch_torque_n_m", r"$\tau_w$ (N m), >0 reels in", "(c) winch torque"),
+    ("chaser_dz", r"$\Delta z_{ch}$ (m)", "(d) chaser vertical position change"),
+    ("mouth_area_ratio", r"$A_{net}/L_{net}^2$", "(e) mouth-area ratio"),
+)
+
+
+def plot_capture_comparison(series: dict[str, dict], path: Path) -> Path:
+    """The scenarios' winch rate, L_t, torque, chaser z and mouth area overlaid, one line
+    per scenario (`tnet capture all`): the control laws compared on one page."""
+    for name, s in series.items():
+        missing = [c for c in ("time_s", "chaser_z_m", *(p[0] for p in _COMPARE_PANELS))
+                   if c != "chaser_dz" and c not in s]
+        if missing:
+            raise ValueError(f"series {name!r}: missing {', '.join(missing)}")
+    fig, axes = plt.subplots(len(_COMPARE_PANELS), 1, figsize=(8.5, 12.5), sharex=True)
+    for ax, (column, ylabel, title) in zip(axes, _COMPARE_PANELS):
+        for name, s in series.items():
+            y = (np.asarray(s["chaser_z_m"]) - s["chaser_z_m"][0] if column == "chaser_dz"
+                 else s[column])
+            ax.plot(s["time_s"], y, linewidth=0.9, label=name)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+    for level, style in ((36.0, "--"), (33.0, ":")):
+        axes[1].axhline(level, color="grey", linestyle=style, linewidth=0.8)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle("Capture: " + ", ".join(series))
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _cylinder_lines(row: np.ndarray, rot: np.ndarray, centre: np.ndarray, n: int = 24):
     """Wireframe of a URDF cylinder shape row placed by the target's pose."""
     shape_rot = rot @ row[4:13].reshape(3, 3)

@@ -97,10 +97,36 @@ class _Progress:
                 print(f"{self.label}: {t_s:.2f} / {total_s:.2f} s", file=sys.stderr, flush=True)
 
 
-def _no_jobs_without_ensemble(args: argparse.Namespace) -> None:
-    if args.jobs != 1 and args.ensemble is None:
-        raise ScenarioError("runs an ensemble's launches in parallel: give --ensemble N too",
-                            "--jobs")
+def _no_jobs_without_ensemble(args: argparse.Namespace, scenarios: int = 1) -> None:
+    if args.jobs < 1:
+        raise ScenarioError(f"must be at least 1, got {args.jobs}", "--jobs")
+    if args.jobs != 1 and args.ensemble is None and scenarios < 2:
+        raise ScenarioError("runs an ensemble's launches, or the scenarios of 'all', in "
+                            "parallel: give --ensemble N or 'all' too", "--jobs")
+
+
+def _indexed(job: tuple) -> tuple:
+    work, k, item = job
+    return k, work(item)
+
+
+def _each(jobs: int, work, items: list, names: list[str], quiet: bool) -> list:
+    """``work(item)`` for every item, results in order: here, or over ``jobs`` worker
+    processes (spawned, not forked: a forked PyBullet or numba state is not the worker's own;
+    leaving the block for any reason terminates the workers), saying on stderr as each one
+    ends. The runs are independent and deterministic, so the results are the same."""
+    if jobs == 1 or len(items) < 2:
+        return [work(item) for item in items]
+    import multiprocessing
+
+    out: list = [None] * len(items)
+    with multiprocessing.get_context("spawn").Pool(min(jobs, len(items))) as pool:
+        for done, (k, value) in enumerate(pool.imap_unordered(
+                _indexed, [(work, k, item) for k, item in enumerate(items)]), start=1):
+            out[k] = value
+            if not quiet:
+                print(f"{names[k]}: done ({done}/{len(items)})", file=sys.stderr, flush=True)
+    return out
 
 
 def _overrides(args: argparse.Namespace) -> dict:
@@ -111,35 +137,42 @@ def _overrides(args: argparse.Namespace) -> dict:
     return overrides
 
 
-def cmd_deploy(args: argparse.Namespace) -> int:
+def _deploy_one(job: tuple) -> object:
+    """One deployment and its outputs (a worker process may call this)."""
     from .deployment import run_deployment, write_series_csv
 
-    _no_jobs_without_ensemble(args)
+    scenario, out_dir, plots, progress_on = job
+    result = run_deployment(scenario, progress=_Progress(scenario.name, enabled=progress_on))
+    run_dir = out_dir / scenario.name
+    write_series_csv(result, run_dir / "series.csv")
+    (run_dir / "indices.json").write_text(json.dumps(result.indices, indent=2) + "\n")
+    if plots:
+        from .plots import plot_deployment, plot_perimeter_tension
+
+        plot_deployment({scenario.name: result.series}, run_dir / "deployment.png",
+                        title=f"Deployment: {scenario.name}",
+                        area_threshold=scenario.metrics.area_threshold)
+        if any(k.startswith("perimeter_tension_") for k in result.series):
+            plot_perimeter_tension({scenario.name: result.series},
+                                   run_dir / "perimeter_tension.png")
+    return result
+
+
+def cmd_deploy(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     names = list(THESIS_CONFIGURATIONS) if args.scenario == "all" else [args.scenario]
+    _no_jobs_without_ensemble(args, len(names))
     scenarios = [load_scenario(name, overrides) for name in names]
     out_dir = Path(args.out)
     if args.ensemble is not None:
         from .ensemble import run_deployment_ensemble
 
         return _ensembles(args, scenarios, out_dir, run_deployment_ensemble, "deployment")
-    results = []
-    for scenario in scenarios:
-        progress = _Progress(scenario.name, enabled=not args.quiet)
-        result = run_deployment(scenario, progress=progress)
-        results.append(result)
-        run_dir = out_dir / scenario.name
-        write_series_csv(result, run_dir / "series.csv")
-        (run_dir / "indices.json").write_text(json.dumps(result.indices, indent=2) + "\n")
-        if not args.no_plots:
-            from .plots import plot_deployment, plot_perimeter_tension
-
-            plot_deployment({scenario.name: result.series}, run_dir / "deployment.png",
-                            title=f"Deployment: {scenario.name}",
-                            area_threshold=scenario.metrics.area_threshold)
-            if any(k.startswith("perimeter_tension_") for k in result.series):
-                plot_perimeter_tension({scenario.name: result.series},
-                                       run_dir / "perimeter_tension.png")
+    # with several workers their progress lines would interleave: only the serial run shows it
+    progress_on = not args.quiet and args.jobs == 1
+    results = _each(args.jobs, _deploy_one, [(scenario, out_dir, not args.no_plots,
+                                              progress_on) for scenario in scenarios],
+                    [sc.name for sc in scenarios], args.quiet)
     if len(results) > 1 and not args.no_plots:
         from .plots import plot_deployment, plot_perimeter_tension
 
@@ -199,13 +232,23 @@ def _warn_tether_stability(scenarios: list) -> None:
             print(f"tnet: warning: {warning}", file=sys.stderr)
 
 
-def cmd_capture(args: argparse.Namespace) -> int:
+def _capture_one(job: tuple) -> tuple[dict, dict]:
+    """One capture and its outputs -> (report, series); a worker process may call this."""
     from .capture import run_capture
     from .capture_io import capture_report, write_capture_outputs
 
-    _no_jobs_without_ensemble(args)
+    scenario, out_dir, snapshots, plots, progress_on = job
+    with _target_errors():
+        result = run_capture(scenario, snapshot_times_s=snapshots,
+                             progress=_Progress(scenario.name, enabled=progress_on))
+    write_capture_outputs(result, out_dir / scenario.name, plots=plots)
+    return capture_report(result), result.series
+
+
+def cmd_capture(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
+    _no_jobs_without_ensemble(args, len(names))
     scenarios = [load_scenario(name, overrides) for name in names]
     _warn_tether_stability(scenarios)
     out_dir = Path(args.out)
@@ -213,22 +256,28 @@ def cmd_capture(args: argparse.Namespace) -> int:
         from .ensemble import run_capture_ensemble
 
         return _ensembles(args, scenarios, out_dir, run_capture_ensemble, "capture")
-    summary = {}
-    for scenario in scenarios:
-        progress = _Progress(scenario.name, enabled=not args.quiet)
-        with _target_errors():
-            result = run_capture(scenario, snapshot_times_s=args.snapshots, progress=progress)
-        run_dir = out_dir / scenario.name
-        write_capture_outputs(result, run_dir, plots=not args.no_plots)
-        report = capture_report(result)
+    progress_on = not args.quiet and args.jobs == 1
+    done = _each(args.jobs, _capture_one, [(scenario, out_dir, args.snapshots,
+                                            not args.no_plots, progress_on)
+                                           for scenario in scenarios],
+                 [sc.name for sc in scenarios], args.quiet)
+    summary, series = {}, {}
+    for scenario, (report, run_series) in zip(scenarios, done):
         summary[scenario.name] = report
+        series[scenario.name] = run_series
         if not args.json:
             print(format_capture(report))
-            print(f"  outputs in {run_dir}/")
+            print(f"  outputs in {out_dir / scenario.name}/")
+    if len(series) > 1 and not args.no_plots:
+        from .capture_plots import plot_capture_comparison
+
+        plot_capture_comparison(series, out_dir / "capture_all.png")
     if args.json:
         print(json.dumps(summary, indent=2))
     elif len(summary) > 1:
         print(format_capture_comparison(list(summary.values())))
+        if not args.no_plots:
+            print(f"  overlaid: {out_dir / 'capture_all.png'}")
     return 0
 
 
@@ -247,8 +296,6 @@ def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
     """Run an ensemble of each scenario with ``runner`` (ensemble.run_*_ensemble), or over
     ``--jobs`` worker processes (sweep.run_sweep, the same members), print each summary and
     write it to <out>/<name>/ensemble.json."""
-    if args.jobs < 1:
-        raise ScenarioError(f"must be at least 1, got {args.jobs}", "--jobs")
     summary = {}
     for scenario in scenarios:
         def progress_for(k: int, name: str = scenario.name):
