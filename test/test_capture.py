@@ -398,7 +398,8 @@ def test_capture_cli_writes_outputs_and_json(tmp_path, capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["free"]["verdicts"]["first_contact"]["passed"] is False
     assert report["free"]["figures"]["tether_excess_stretch_max"] < 1e-3
-    for name in ("series.csv", "capture.json", "capture.png", "snapshots.png"):
+    for name in ("series.csv", "capture.json", "capture.png", "snapshots.png",
+                 "snapshot_sections.png"):
         assert (tmp_path / "free" / name).stat().st_size > 0
 
 

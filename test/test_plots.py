@@ -83,3 +83,39 @@ def test_capture_comparison_plot_names_the_series_that_lacks_a_column(tmp_path):
     del bad["winch_torque_n_m"]
     with pytest.raises(ValueError, match="'old_bag': missing winch_torque_n_m"):
         plot_capture_comparison({"pd": capture_series(), "old_bag": bad}, tmp_path / "x.png")
+
+
+def test_section_coordinates_measure_up_as_the_closure_criterion_does():
+    """Up in the section views is minus `far_side_heights_m`, so the grey centre plane of the
+    picture is the plane the closure criterion checks; across and along are square to it."""
+    from tethered_net_sim.capture_criteria import far_side_heights_m
+    from tethered_net_sim.capture_plots import section_coordinates
+
+    rng = np.random.default_rng(3)
+    target = np.array([1.1, -0.65, -23.95])
+    chaser = np.array([0.2, 0.1, 0.5])
+    yaw = np.radians(59.4208)
+    rot = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0],
+                    [0.0, 0.0, 1.0]])
+    body_axis = np.array([0.0, 1.0, 0.0])
+    points = target + rng.normal(scale=8.0, size=(50, 3))
+    across, along, up = section_coordinates(points, target, rot, chaser, body_axis)
+    np.testing.assert_allclose(up, -far_side_heights_m(points, target, chaser), atol=1e-12)
+    np.testing.assert_allclose(across ** 2 + along ** 2 + up ** 2,
+                               ((points - target) ** 2).sum(axis=1), rtol=1e-12)
+    # a point one metre along the stage's axis from its centre is at along = 1 (the axis is
+    # square to the nearly vertical chaser-target line only nearly, hence the tolerance)
+    a, b, c = section_coordinates(target + rot @ body_axis, target, rot, chaser, body_axis)
+    assert abs(b - 1.0) < 0.01 and abs(a) < 1e-12 and abs(c) < 0.1
+
+
+def test_main_cylinder_of_the_zenit2_is_its_stage_body():
+    """The 8 m main cylinder of the URDF (radius 1.95 m), along the body's y axis."""
+    from tethered_net_sim.capture_plots import main_cylinder
+    from tethered_net_sim.scenario import TargetParams
+    from tethered_net_sim.target_model import load_target_geometry
+
+    geometry = load_target_geometry(TargetParams(urdf="zenit2").urdf_path())
+    axis, radius, half = main_cylinder(geometry)
+    assert radius == pytest.approx(1.95) and half == pytest.approx(4.0)
+    np.testing.assert_allclose(np.abs(axis), [0.0, 1.0, 0.0], atol=1e-12)

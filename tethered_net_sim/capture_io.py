@@ -53,11 +53,12 @@ def write_capture_outputs(result: CaptureResult, run_dir: Path, plots: bool = Tr
     path.write_text(json.dumps(report, indent=2) + "\n")
     written.append(path)
     if plots:
-        from .capture_plots import plot_capture, plot_snapshots
+        from .capture_plots import plot_capture, plot_snapshot_sections, plot_snapshots
 
         written.append(plot_capture(result, run_dir / "capture.png"))
-        snap = plot_snapshots(result, result.target_geometry, result.thread_nodes,
-                              run_dir / "snapshots.png")
-        if snap is not None:
-            written.append(snap)
+        for snap in (plot_snapshots(result, result.target_geometry, result.thread_nodes,
+                                    run_dir / "snapshots.png"),
+                     plot_snapshot_sections(result, run_dir / "snapshot_sections.png")):
+            if snap is not None:
+                written.append(snap)
     return written

@@ -11,7 +11,8 @@ import numpy as np  # noqa: E402
 
 from .capture import CaptureResult, Snapshot  # noqa: E402
 from .capture_criteria import tether_part_columns  # noqa: E402
-from .target_model import TargetGeometry  # noqa: E402
+from .net_model import perimeter_order  # noqa: E402
+from .target_model import SHAPE_CYLINDER, TargetGeometry  # noqa: E402
 
 # how each event is drawn: the thesis marks spool-out with a black and closure with a red
 # dashed line
@@ -137,6 +138,82 @@ def plot_capture_comparison(series: dict[str, dict], path: Path) -> Path:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main_cylinder(geometry: TargetGeometry) -> tuple[np.ndarray, float, float] | None:
+    """(axis in the target's body frame, radius, half-length) of its longest cylinder: the
+    stage body of the Zenit-2, whose axis the section views are taken across."""
+    rows = [row for row in geometry.shapes if row[0] == SHAPE_CYLINDER]
+    if not rows:
+        return None
+    row = max(rows, key=lambda r: r[14])
+    return row[4:13].reshape(3, 3)[:, 2], float(row[13]), float(row[14])
+
+
+def section_coordinates(points_m: np.ndarray, target_m: np.ndarray, target_rotation: np.ndarray,
+                        chaser_m: np.ndarray, body_axis: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(across, along, up) of each point from the target's centre: up along the target-to-
+    chaser line (so -up is `capture_criteria.far_side_heights_m`), along the main axis
+    (``body_axis``, body frame) made square to that line, across square to both."""
+    down = np.asarray(target_m) - np.asarray(chaser_m)
+    down = down / np.linalg.norm(down)
+    along = np.asarray(target_rotation) @ body_axis
+    along = along - (along @ down) * down
+    along = along / np.linalg.norm(along)
+    across = np.cross(down, along)
+    p = np.asarray(points_m) - target_m
+    return p @ across, p @ along, -(p @ down)
+
+
+def plot_snapshot_sections(result: CaptureResult, path: Path) -> Path | None:
+    """Each snapshot as two sections through the target's centre: across its main cylinder's
+    axis and along it. Up is towards the chaser, along the chaser-target line, and the
+    horizontal line is the target's centre plane, which the closure criterion has every
+    perimeter node stay beyond (below). The 3D snapshots hide how far round the target the
+    net has gone; these show it (README: capture, why closure fails)."""
+    snaps: list[Snapshot] = result.snapshots
+    geometry = result.target_geometry
+    cylinder = None if geometry is None else main_cylinder(geometry)
+    if not snaps or cylinder is None:
+        return None
+    body_axis, radius, half = cylinder
+    n = result.scenario.net.nodes_per_side
+    n_nodes = n * n
+    perimeter = np.append(perimeter_order(n), perimeter_order(n)[0])   # a closed loop
+    views = [section_coordinates(snap.net_positions_m, snap.target_position_m,
+                                 snap.target_rotation, snap.chaser_position_m, body_axis)
+             for snap in snaps]
+    fig, axes = plt.subplots(2, len(snaps), figsize=(3.3 * len(snaps), 6.6), squeeze=False)
+    for k, (snap, (across, along, up)) in enumerate(zip(snaps, views)):
+        reach = float(np.abs(np.concatenate((across, along, up))).max()) + 1.0  # per column
+        for row, (x, view) in enumerate(((across, "across the axis"), (along, "along the axis"))):
+            ax = axes[row, k]
+            ax.plot(x[:n_nodes], up[:n_nodes], ".", ms=1.2, color="tab:blue")
+            ax.plot(x[perimeter], up[perimeter], "-", lw=0.8, color="tab:red")
+            ax.plot(x[n_nodes:n_nodes + 4], up[n_nodes:n_nodes + 4], "ko", ms=3.5)
+            if row == 0:
+                ang = np.linspace(0.0, 2.0 * np.pi, 97)
+                ax.plot(radius * np.cos(ang), radius * np.sin(ang), "k-", lw=1.0)
+            else:
+                ax.plot([-half, half, half, -half, -half],
+                        [-radius, -radius, radius, radius, -radius], "k-", lw=1.0)
+            ax.axhline(0.0, color="grey", lw=0.6)
+            ax.set_xlim(-reach, reach)
+            ax.set_ylim(-reach, reach)
+            ax.set_aspect("equal")
+            ax.set_title(f"t = {snap.time_s:.1f} s, {view}", fontsize=8)
+            ax.tick_params(labelsize=7)
+        axes[1, k].set_xlabel("m", fontsize=7)
+    axes[0, 0].set_ylabel("towards the chaser (m)", fontsize=8)
+    axes[1, 0].set_ylabel("towards the chaser (m)", fontsize=8)
+    fig.suptitle(f"{result.scenario.name}: net nodes (blue), perimeter (red), corner masses "
+                 "(black), target's main cylinder; grey: its centre plane", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
 
