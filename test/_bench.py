@@ -10,7 +10,9 @@ from tethered_net_sim import kernels as K
 class ParticleBench:
     def __init__(self, shapes, masses_kg, radius_m, *, stiffness=1000.0, damping=1.0, mu=0.3,
                  rotation=np.eye(3), position=np.zeros(3), dt=1e-3, n_sub=1, sweep_m=0.005,
-                 bound_m=100.0):
+                 bound_m=100.0, tether_mu=None, first_tether=None):
+        """``first_tether``: the particles from this index on count as tether (their friction
+        is ``tether_mu``, default ``mu``); default: none."""
         n = len(masses_kg)
         self.x = np.zeros((n, 3))
         self.v = np.zeros((n, 3))
@@ -26,6 +28,8 @@ class ParticleBench:
         self.contact[K.K_STIFFNESS] = stiffness
         self.contact[K.K_DAMPING] = damping
         self.contact[K.K_FRICTION] = mu
+        self.contact[K.K_TETHER_FRICTION] = mu if tether_mu is None else tether_mu
+        self.contact[K.K_FIRST_TETHER] = n if first_tether is None else first_tether
         self.contact[K.K_SWEEP] = sweep_m
         self.contact[K.K_BOUND] = bound_m
         self.out = np.zeros(K.CONTACT_OUT_FIELDS)

@@ -148,6 +148,36 @@ def test_friction_holds_below_the_friction_angle_and_slides_above(offset_deg):
         assert accel == pytest.approx(expected, rel=0.01)  # Coulomb: g (sin - mu cos)
 
 
+def test_the_tether_takes_its_own_friction_coefficient():
+    """`contact.tether_friction_coefficient`: on a plate tilted 3 deg below the net's friction
+    angle, a net node (mu 0.3) holds while a tether particle beside it (its own mu 0) slides
+    down at g sin(theta), and one with mu 0.3 again holds like the node."""
+    g = load_target_geometry(DATA / "plate.urdf")
+    theta = math.atan(MU) - math.radians(3.0)
+    rot = rpy_matrix(0.0, theta, 0.0)
+    normal = rot @ np.array([0.0, 0.0, 1.0])
+    downhill = rot @ np.array([1.0, 0.0, 0.0])
+    across = rot @ np.array([0.0, 1.0, 0.0])
+    for tether_mu, tether_slides in ((0.0, True), (MU, False)):
+        bench = ParticleBench(g.shapes, [NODE_KG, NODE_KG], NODE_R, mu=MU, rotation=rot,
+                              bound_m=g.bounding_radius_m, sweep_m=0.25 * g.min_feature_m,
+                              tether_mu=tether_mu, first_tether=1)
+        for p, side in ((0, -0.1), (1, 0.1)):
+            bench.x[p] = normal * (0.01 + NODE_R) + side * across
+            bench.f_ext[p] = [0.0, 0.0, -NODE_KG * 9.81]
+        start = bench.x @ downhill
+        for _ in range(500):
+            bench.step()
+        moved = bench.x @ downhill - start
+        assert abs(moved[0]) < 1e-5                                # the net node holds
+        t = 500 * bench.dt
+        if tether_slides:
+            # from rest at g sin(theta), less the first steps' settling onto the plate
+            assert moved[1] == pytest.approx(0.5 * 9.81 * math.sin(theta) * t * t, rel=0.02)
+        else:
+            assert abs(moved[1]) < 1e-5
+
+
 def test_fast_node_does_not_tunnel_through_a_thin_plate():
     """A node at 100 m/s crosses 5 plate thicknesses per step: the swept test catches it and the
     contact, kept in the plate's frame, pushes it back out the side it came in by."""

@@ -102,6 +102,7 @@ CAPTURE_DEFAULTS = {
         "stiffness_n_m": 1000.0,
         "damping_n_s_m": 1.0,
         "friction_coefficient": 0.3,
+        "tether_friction_coefficient": None,
         "net_node_radius_m": 0.01,
         "corner_mass_radius_m": 0.0405,
         "capsule_test_spacing_m": 0.1,  # Table 3.1's sections are tested at their middle
@@ -655,6 +656,15 @@ def test_contact_override():
     assert load_scenario("double", {key: value}).contact.friction_coefficient == 0.5
     with pytest.raises(ScenarioError, match=r"contact\.friction_coefficient: must be >= 0"):
         load_scenario("pd", {"contact.friction_coefficient": -1})
+    # the tether's own: null (the default) is the net's; a number is checked as one
+    assert load_scenario("pd").contact.tether_friction_coefficient is None
+    assert load_scenario("pd", {"contact.tether_friction_coefficient": 0}
+                         ).contact.tether_friction_coefficient == 0.0
+    with pytest.raises(ScenarioError, match=r"contact\.tether_friction_coefficient: must be >= 0"):
+        load_scenario("pd", {"contact.tether_friction_coefficient": -0.1})
+    with pytest.raises(ScenarioError, match=r"contact\.tether_friction_coefficient: expected a "
+                       r"number, got str"):
+        load_scenario("pd", {"contact.tether_friction_coefficient": "low"})
 
 
 def test_target_overrides():

@@ -663,7 +663,9 @@ K_FRICTION = 2      # Coulomb friction coefficient
 K_SWEEP = 3         # sample spacing of the swept (anti-tunnelling) test [m]
 K_BOUND = 4         # radius of the sphere about the CoM that holds every shape [m]
 K_SPAN_SPACING = 5  # a tether section's capsule is tested at points about this far apart [m]
-CONTACT_FIELDS = 6
+K_TETHER_FRICTION = 6  # Coulomb friction coefficient of the tether's particles and sections
+K_FIRST_TETHER = 7  # first particle slot of the tether pool: particles from it on are tether
+CONTACT_FIELDS = 8
 
 # contact output array layout (float64), accumulated over the step
 O_IMPULSE = 0       # impulse the net and tethers gave the target (3) [N s]
@@ -966,7 +968,9 @@ def _contact_response(x, x0, w, a, b, ba, bb, radius, shapes, tgt, contact, lam_
     jx = dlam * nx
     jy = dlam * ny
     jz = dlam * nz
-    mu = contact[K_FRICTION]
+    # a sphere below the tether pool is a net node or corner mass; the rest is tether
+    mu = (contact[K_FRICTION] if persistent and a < contact[K_FIRST_TETHER]
+          else contact[K_TETHER_FRICTION])
     if friction and lam > 0.0 and mu > 0.0:
         dx = mx + w_eff * jx - vsx * h
         dy = my + w_eff * jy - vsy * h

@@ -17,6 +17,7 @@ import dataclasses
 import math
 import numbers
 import re
+import types
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -144,6 +145,10 @@ def _coerce(value: object, kind: Any, path: str) -> object:
     accepted for int fields (a step count of 4.0 is almost certainly a typo for
     something else, and silently truncating 4.5 would be worse).
     """
+    if typing.get_origin(kind) in (typing.Union, types.UnionType) and type(None) in typing.get_args(kind):
+        if value is None:       # an optional number: null leaves it to the code's rule
+            return None
+        (kind,) = [k for k in typing.get_args(kind) if k is not type(None)]
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ScenarioError(f"expected a number, got {_describe(value)}", path)
@@ -205,7 +210,7 @@ class _Validated:
             value = _coerce(getattr(self, f.name), hints[f.name], path)
             object.__setattr__(self, f.name, value)
             bounds = f.metadata.get("bounds")
-            if bounds:
+            if bounds and value is not None:
                 _check_bounds(value, bounds, path)  # type: ignore[arg-type]
         self._check_consistency()
 
@@ -548,6 +553,10 @@ class ContactParams(_Validated):
     stiffness_n_m: float = _positive(1000.0)
     damping_n_s_m: float = _non_negative(1.0)
     friction_coefficient: float = _non_negative(0.3)
+    # the tether's own (its particles and sections); null: friction_coefficient, as for the
+    # net. The thesis' tether and net are both Technora (section 3.3), so the captures keep
+    # null; a sensitivity parameter (README: capture, why closure fails)
+    tether_friction_coefficient: float | None = _non_negative(None)
     net_node_radius_m: float = _positive(0.01)
     # an aluminium sphere of 0.75 kg (the corner mass): (3 m / (4 pi 2700 kg/m^3))^(1/3)
     corner_mass_radius_m: float = _positive(0.0405)

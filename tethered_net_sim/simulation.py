@@ -256,6 +256,10 @@ class Simulation:
         self.contact[K.K_STIFFNESS] = cp.stiffness_n_m
         self.contact[K.K_DAMPING] = cp.damping_n_s_m
         self.contact[K.K_FRICTION] = cp.friction_coefficient
+        self.contact[K.K_TETHER_FRICTION] = (cp.friction_coefficient
+                                             if cp.tether_friction_coefficient is None
+                                             else cp.tether_friction_coefficient)
+        self.contact[K.K_FIRST_TETHER] = self.first_tether_particle
         self.contact[K.K_SPAN_SPACING] = cp.capsule_test_spacing_m
         if geometry is not None:
             # sample spacing a quarter of the thinnest part: the first sample inside a part is

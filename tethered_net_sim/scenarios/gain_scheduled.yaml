@@ -91,6 +91,8 @@ contact:                        # net/tether/corner-mass contact with the target
   stiffness_n_m: 1000.0         # [N/m] normal contact stiffness (compliant penalty)
   damping_n_s_m: 1.0            # [N s/m] normal contact damping
   friction_coefficient: 0.3     # [-] Coulomb friction coefficient
+  tether_friction_coefficient: null  # [-] the tether's own; null: friction_coefficient (tether and net
+                                # are both Technora, section 3.3); a sensitivity parameter (README)
   net_node_radius_m: 0.01       # [m] contact radius of a net node
   corner_mass_radius_m: 0.0405  # [m] contact radius of a corner mass: an aluminium sphere of 0.75 kg
   capsule_test_spacing_m: 0.1   # [m] a tether section's capsule is tested at points about this far apart (the deepest
