@@ -97,7 +97,8 @@ class _Progress:
                 print(f"{self.label}: {t_s:.2f} / {total_s:.2f} s", file=sys.stderr, flush=True)
 
 
-def _no_jobs_without_ensemble(args: argparse.Namespace, scenarios: int = 1) -> None:
+def _check_jobs(args: argparse.Namespace, scenarios: int = 1) -> None:
+    """--jobs needs something to share out: an ensemble's launches or several scenarios."""
     if args.jobs < 1:
         raise ScenarioError(f"must be at least 1, got {args.jobs}", "--jobs")
     if args.jobs != 1 and args.ensemble is None and scenarios < 2:
@@ -161,7 +162,7 @@ def _deploy_one(job: tuple) -> object:
 def cmd_deploy(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     names = list(THESIS_CONFIGURATIONS) if args.scenario == "all" else [args.scenario]
-    _no_jobs_without_ensemble(args, len(names))
+    _check_jobs(args, len(names))
     scenarios = [load_scenario(name, overrides) for name in names]
     out_dir = Path(args.out)
     if args.ensemble is not None:
@@ -248,7 +249,7 @@ def _capture_one(job: tuple) -> tuple[dict, dict]:
 def cmd_capture(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
-    _no_jobs_without_ensemble(args, len(names))
+    _check_jobs(args, len(names))
     scenarios = [load_scenario(name, overrides) for name in names]
     _warn_tether_stability(scenarios)
     out_dir = Path(args.out)
@@ -619,7 +620,9 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
 
 
 def _add_ensemble_arguments(p: argparse.ArgumentParser,
-                            writes: str = "writes ensemble.json, no plots") -> None:
+                            writes: str = "writes ensemble.json, no plots",
+                            shared: str = "an ensemble's launches or the scenarios of 'all'"
+                            ) -> None:
     p.add_argument("--ensemble", type=int, default=None, metavar="N",
                    help="run N launches that differ by a tiny change of the corner speed and "
                    "print the spread of the figures (and the verdict counts of a capture; "
@@ -628,7 +631,7 @@ def _add_ensemble_arguments(p: argparse.ArgumentParser,
                    help="relative change of the corner speed between ensemble members "
                    "(default 1e-9)")
     p.add_argument("--jobs", type=int, default=1, metavar="J",
-                   help="worker processes for the launches (default 1; the runs are "
+                   help=f"worker processes for {shared} (default 1; the runs are "
                         "independent, so J cores take about 1/J of the time, with the same "
                         "results)")
 
@@ -687,7 +690,8 @@ def build_parser() -> argparse.ArgumentParser:
                    + " for captures; " + ", ".join(DEPLOYMENT_SWEEP_FIGURES)
                    + " for deployments); sweep.json has them all")
     p.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
-    _add_ensemble_arguments(p, writes="at every grid point")
+    _add_ensemble_arguments(p, writes="at every grid point",
+                            shared="the grid's runs (every point, every launch)")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")

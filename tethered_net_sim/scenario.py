@@ -145,7 +145,8 @@ def _coerce(value: object, kind: Any, path: str) -> object:
     accepted for int fields (a step count of 4.0 is almost certainly a typo for
     something else, and silently truncating 4.5 would be worse).
     """
-    if typing.get_origin(kind) in (typing.Union, types.UnionType) and type(None) in typing.get_args(kind):
+    if (typing.get_origin(kind) in (typing.Union, types.UnionType)
+            and type(None) in typing.get_args(kind)):
         if value is None:       # an optional number: null leaves it to the code's rule
             return None
         (kind,) = [k for k in typing.get_args(kind) if k is not type(None)]
