@@ -10,8 +10,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .capture import CaptureResult, Snapshot  # noqa: E402
-from .capture_criteria import tether_part_columns  # noqa: E402
+from .capture_criteria import far_side_heights_m, tether_part_columns  # noqa: E402
 from .net_model import perimeter_order  # noqa: E402
+from .plots import _arrays, _require  # noqa: E402  (the deployment plots' series checks)
 from .target_model import SHAPE_CYLINDER, TargetGeometry  # noqa: E402
 
 # how each event is drawn: the thesis marks spool-out with a black and closure with a red
@@ -116,17 +117,16 @@ _COMPARE_PANELS = (
 def plot_capture_comparison(series: dict[str, dict], path: Path) -> Path:
     """The scenarios' winch rate, L_t, torque, chaser z and mouth area overlaid, one line
     per scenario (`tnet capture all`): the control laws compared on one page."""
+    keys = ["time_s", "chaser_z_m", *(p[0] for p in _COMPARE_PANELS if p[0] != "chaser_dz")]
+    checked = {}
     for name, s in series.items():
-        missing = [c for c in ("time_s", "chaser_z_m", *(p[0] for p in _COMPARE_PANELS))
-                   if c != "chaser_dz" and c not in s]
-        if missing:
-            raise ValueError(f"series {name!r}: missing {', '.join(missing)}")
+        checked[name] = arrays = _arrays(name, s, keys)
+        _require(name, arrays, keys)
+        arrays["chaser_dz"] = arrays["chaser_z_m"] - arrays["chaser_z_m"][0]
     fig, axes = plt.subplots(len(_COMPARE_PANELS), 1, figsize=(8.5, 12.5), sharex=True)
     for ax, (column, ylabel, title) in zip(axes, _COMPARE_PANELS):
-        for name, s in series.items():
-            y = (np.asarray(s["chaser_z_m"]) - s["chaser_z_m"][0] if column == "chaser_dz"
-                 else s[column])
-            ax.plot(s["time_s"], y, linewidth=0.9, label=name)
+        for name, arrays in checked.items():
+            ax.plot(arrays["time_s"], arrays[column], linewidth=0.9, label=name)
         ax.set_ylabel(ylabel)
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
@@ -165,7 +165,7 @@ def section_coordinates(points_m: np.ndarray, target_m: np.ndarray, target_rotat
     along = along / np.linalg.norm(along)
     across = np.cross(down, along)
     p = np.asarray(points_m) - target_m
-    return p @ across, p @ along, -(p @ down)
+    return p @ across, p @ along, -far_side_heights_m(points_m, target_m, chaser_m)
 
 
 def plot_snapshot_sections(result: CaptureResult, path: Path) -> Path | None:
