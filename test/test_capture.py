@@ -211,12 +211,12 @@ def test_free_tether_capture_shows_the_impact(free_run, layout):
     """The thesis (Fig 4.3): the net reaches the target at t = 16.3 s, seen as a jump in the
     tether tension and a drop in the spooling rate. Here: first contact within 1 s of that, and
     the tension jumps, in at least two of three launches 1e-9 apart (one launch is one sample
-    of a chaotic arrival: README, convergence). The tension level is the median over 3 s: the
-    sampled maximum along a 100 m tether has isolated snap spikes (1-6 N, before and after
-    contact), and one of them decides a mean. The pay-out cannot drop: tension only ever speeds
-    a frictionless free drum up, so its rate never falls (to round-off) over the whole run,
-    contact included (README: the thesis' drop is not reproduced). The jump shows with the
-    deployments' folded layout, not with the partial one the captures ship."""
+    of a chaotic arrival: docs/capture.md, convergence). The tension level is the median
+    over 3 s: the sampled maximum along a 100 m tether has isolated snap spikes (1-6 N, before
+    and after contact), and one of them decides a mean. The pay-out cannot drop: tension only
+    ever speeds a frictionless free drum up, so its rate never falls (to round-off) over the
+    whole run, contact included (README, capture: the impact shows no tension jump). The jump
+    shows with the deployments' folded layout, not with the partial one the captures ship."""
     base = load_scenario("free", {"tether.initial_layout": "folded"} if layout == "folded"
                          else None)
     jumps = []
@@ -416,7 +416,7 @@ def test_capture_cli_bad_input(tmp_path, capsys):
 @pytest.mark.parametrize("payout, add_rounds", [
     ("chaser", 8), pytest.param("tether", 2, marks=pytest.mark.xfail(
         strict=True, reason="the tether pay-out rule adds energy and 2 add passes leave snaps "
-                            "half-solved (README: known limitations)"))])
+                            "half-solved (docs/limitations.md)"))])
 def test_the_free_drum_does_not_run_away_after_the_impact(payout, add_rounds):
     """In `free` the drum is free for all 30 s. Three launches 1e-9 apart: as shipped
     (energy-safe pay-out: a section starts at the chaser's velocity; 8 add passes) each runs to
@@ -425,7 +425,7 @@ def test_the_free_drum_does_not_run_away_after_the_impact(payout, add_rounds):
     layout, 4.9-5.5 m/s with the captures' partial one, which draws more of the tether through
     the rings), and the impact can only slow the tether. With the tether rule, which gives each
     paid-out section the tether's speed and so adds its kinetic energy, and the 2 add passes of
-    before, launches ran away after the impact (to 17-43 m/s from about 26 s; README: capture
+    before, launches ran away after the impact (to 17-43 m/s from about 26 s; docs/capture.md
     section)."""
     from tethered_net_sim.ensemble import member_scenarios
 
@@ -535,7 +535,7 @@ def test_station_keeping_then_holds_the_tether_length(station_keeping_run):
 
 
 @pytest.mark.xfail(strict=True, reason="closure is not reproduced: the reel-in lifts the mouth "
-                   "up round the target before it has closed (README: capture, issue #3)")
+                   "up round the target before it has closed (docs/capture.md, issue #3)")
 def test_station_keeping_ends_in_closure_and_containment(station_keeping_run):
     """Issue #3 / thesis Fig 4.8: the gain-scheduled law with station keeping closes the net
     round the target (the perimeter stays beyond it for the whole closure phase) and contains
@@ -551,7 +551,7 @@ def test_without_station_keeping_the_chaser_is_drawn_towards_the_target():
     chaser towards the target, by 7.74 m over 120 s in the thesis (ours: -7.40 m as shipped,
     -4.1 to -11.7 m over five launches 1e-9 apart). The claim tested is the direction and the
     order of magnitude, which every launch shows: more than 2 m and less than 20 m towards the
-    target (the drift is not robust to the launch; README, convergence)."""
+    target (the drift is not robust to the launch; docs/capture.md, convergence)."""
     r = run_capture(load_scenario("gain_scheduled"))
     assert -20.0 < r.figures()["chaser_dz_m"] < -2.0
 

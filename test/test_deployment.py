@@ -100,7 +100,7 @@ def test_heavier_tethered_nets_travel_less_as_momentum_requires(thesis_runs):
 def test_the_free_drum_is_spun_by_the_net_not_by_the_solver(thesis_runs):
     """The free drum turns only under the tension the launched net puts on its tether, so its
     kinetic energy I w^2 / 2 stays below the corner masses' launch energy (9.4 J; the default
-    pay-out adds none of its own, README limitations: energy at the drum). A tether solve
+    pay-out adds none of its own, docs/limitations.md: energy at the drum). A tether solve
     that let slack spans pull through their damping once ran center's drum to 1,974 rad/s
     (240 J) with 1,000 N in the tether."""
     for name, result in thesis_runs.items():
@@ -187,7 +187,7 @@ def test_threaded_through_its_rings_neither_net_opens():
     """With the tether laid unstretched along the stowed route, every metre the opening net
     needs is drawn from the winch through the rings against the tether's tension, and with
     Table 3.1's tether neither net opens: single and double peak at 0.010-0.022 at every
-    substep count from 1 to 256 (README: deployment, the threaded openings are not converged
+    substep count from 1 to 256 (docs/deployment.md: the threaded openings are not converged
     in the substeps). The bound 0.1 is half of the thesis' "below 0.2" for a net that failed
     to open. So the threaded layout does not give the thesis' double at 0.8 either. (With
     lighter tethers double opened to 0.3-0.7 at 1-8 substeps, single staying shut, which

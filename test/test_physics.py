@@ -164,7 +164,7 @@ def test_the_tether_parts_of_center_are_all_main():
     pytest.param("remove_only", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="the old active set only drops groups: a light chain chatters and "
-               "stretches (README: convergence of the capture runs)")),
+               "stretches (docs/capture.md: convergence)")),
 ])
 def test_a_tether_between_two_weights_over_a_ring_moves_as_one_rope(active_set, particle_kg):
     """Two 1 kg weights, pulled by 1 N and 3 N, on a tether of light sections that turns
@@ -203,7 +203,7 @@ def test_a_stretched_span_next_to_a_pushing_one_takes_tension(compressed_m):
     (c gamma / (1 + gamma), gamma = 6.5e-4; allow 1e-5 m). The solve once left it out with
     no run next to it to re-solve, so it stayed 4.6 mm long with no tension; in the double
     deployment with the capture tether that let a particle rattle between two spans, and a
-    step with more substeps then turned the left-over stretch into speed (README: Model, the
+    step with more substeps then turned the left-over stretch into speed (docs/model.md: the
     tension-only solve)."""
     from _chain_bench import FIRST_PARTICLE, ChainBench
     from _tether_bench import WEIGHT_A, WEIGHT_B
@@ -677,7 +677,7 @@ def test_a_long_span_is_split_until_each_holds_at_most_the_split_limit():
 
 def test_the_tether_keeps_a_particle_per_section_while_a_ring_sits_at_the_drum():
     """In the coarse capture free flight (`free` as shipped) the centre ring is drawn up to
-    the drum at 3.8-6.2 s, and the drum pays out through it (README, capture: the coarse free
+    the drum at 3.8-6.2 s, and the drum pays out through it (docs/capture.md: the coarse free
     flight). No section was cut at the anchor then, and up to 8.7 m of tether went into one
     particle-free span: about a tenth of the tether's mass was missing, and the span could
     not wrap the target. Now no span but the anchor's holds more than 2.5 sections, and the

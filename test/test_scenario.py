@@ -67,8 +67,8 @@ THESIS_DEFAULTS = {
         "max_torque_n_m": 50.0,
         "max_rate_rad_s": 200.0,
         "free_damping_n_m_s": 0.0,      # the thesis' free drum has no bearing drag
-        "payout_velocity": "chaser",    # paying out never adds energy (README: the drum's energy)
-        "ring_stop_m": 0.1,             # a ring reeled up to the drum stops it (README: the ring stop)
+        "payout_velocity": "chaser",    # paying out never adds energy (docs/limitations.md)
+        "ring_stop_m": 0.1,             # a ring reeled up to the drum stops it (docs/model.md)
     },
     "initial_conditions": {
         "corner_mass_speed_m_s": 2.5,
@@ -603,13 +603,13 @@ def test_capture_scenario_loads(name):
     assert s.tether == dataclasses.replace(Scenario().tether, density_kg_m3=149.8,
                                            initial_layout="partial",
                                            partial_fold_fraction=0.475)
-    # the free flight converged: 4 iterations until first contact (README: capture)
+    # the free flight converged: 4 iterations until first contact (docs/capture.md)
     assert s.simulation.iterations == 1 and s.simulation.iterations_before_contact == 4
     assert s.simulation.duration_s == CAPTURE_DURATIONS_S[name]
     assert s.simulation.output_interval_s == 0.05
-    # up to 8 substeps where a law pulls: the tether solve's stability limit (README: Model)
+    # up to 8 substeps where a law pulls: the tether solve's stability limit (docs/model.md)
     assert s.simulation.substeps == (1 if name == "free" else 8)
-    # as many as the tension needs, within 0.7 of the limit (README: Model, which fraction)
+    # as many as the tension needs, within 0.7 of the limit (docs/model.md: which fraction)
     if name != "free":
         assert s.simulation.substep_rule == "tension"
         assert s.simulation.substep_tension_fraction == 0.7

@@ -103,16 +103,16 @@ class CaptureResult:
             "winch_torque_peak_n_m": float(np.abs(s["winch_torque_n_m"]).max()),
             "winch_torque_peak_time_s": float(t[int(np.argmax(np.abs(s["winch_torque_n_m"])))]),
             "tether_tension_peak_n": float(s["tether_max_tension_n"].max()),
-            # how far the solver let the tether exceed its elastic length (README: capture
+            # how far the solver let the tether exceed its elastic length (docs/capture.md:
             # convergence): a few 1e-5 is the tether; percent is the numerics
             "tether_excess_stretch_max": float(s["tether_excess_stretch"].max()),
             "tether_excess_stretch_time_s": float(t[int(np.argmax(s["tether_excess_stretch"]))]),
-            # above this tension the tether solve chatters at one iteration (README: Model)
+            # above this tension the tether solve chatters at one iteration (docs/model.md)
             "tether_stability_limit_n": transverse_stability_limit_n(self.scenario),
             # what the steps cost: 1 to simulation.substeps under the tension rule
             "substeps_mean": (sum(n * c for n, c in enumerate(self.substep_counts))
                               / sum(self.substep_counts)) if sum(self.substep_counts) else None,
-            # the energy balance (README: capture convergence): E(t) - E(0) = W(t) - D(t)
+            # the energy balance (docs/capture.md: convergence): E(t) - E(0) = W(t) - D(t)
             # with the winch's work W and a dissipated D that can only grow; the sum of D's
             # falls between samples is energy the solver made, 0 in a sound run
             "winch_work_j": float(s["winch_work_j"][-1]),
@@ -144,7 +144,7 @@ class CaptureResult:
 
 def tether_stability_warning(scenario: Scenario) -> str | None:
     """A warning when the control law asks for more tension than the tether solve carries
-    without chattering (README, Model: stability limit), else None."""
+    without chattering (docs/model.md: stability limit), else None."""
     sim = scenario.simulation
     control = scenario.control
     limit_n = transverse_stability_limit_n(scenario)
@@ -306,7 +306,7 @@ class _Sampler:
         touched_s = sim.chaser_target_contact_time_s
         self.add("chaser_target_contact_s", math.nan if touched_s is None else touched_s)
         # the step a net ring first reached the drum and stopped its reel-in (NaN before): the
-        # net has been drawn in to the chaser (README: the ring stop)
+        # net has been drawn in to the chaser (docs/model.md: the ring stop)
         at_drum_s = sim.ring_at_drum_time_s
         self.add("ring_at_drum_s", math.nan if at_drum_s is None else at_drum_s)
         self.add("contacts", sim.ct_out[6])
@@ -320,7 +320,7 @@ class _Sampler:
         energy = sim.energy_j()
         self.add("energy_total_j", energy["total"])
         # the motion of what the reel-in has to close: the net, its corner masses and the
-        # tethers still swing on round the target when closing starts (README: capture)
+        # tethers still swing on round the target when closing starts (docs/capture.md)
         for part in NET_KINETIC_PARTS:
             self.add(f"energy_{part}_j", energy[part])
         self.add("winch_work_j", sim.winch_work_j)

@@ -150,7 +150,7 @@ def corner_sag_m(heights_m: np.ndarray, nodes_per_side: int) -> float:
     `net_model.perimeter_order`; an edge with no middle node takes the mean of the two
     nearest). 0 for a level mouth; positive for the crown of a net wrapped over the target
     with its corners furthest beyond it. A reel-in lifts such corners before it can draw
-    the mouth in (README: capture, why closure fails)."""
+    the mouth in (docs/capture.md: why closure fails)."""
     e = nodes_per_side - 1
     h = np.asarray(heights_m)
     corners = h[0:4 * e:e]

@@ -173,7 +173,7 @@ def plot_snapshot_sections(result: CaptureResult, path: Path) -> Path | None:
     axis and along it. Up is towards the chaser, along the chaser-target line, and the
     horizontal line is the target's centre plane, which the closure criterion has every
     perimeter node stay beyond (below). The 3D snapshots hide how far round the target the
-    net has gone; these show it (README: capture, why closure fails)."""
+    net has gone; these show it (docs/capture.md: why closure fails)."""
     snaps: list[Snapshot] = result.snapshots
     geometry = result.target_geometry
     cylinder = None if geometry is None else main_cylinder(geometry)

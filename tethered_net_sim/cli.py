@@ -349,7 +349,7 @@ def format_ensemble(report: dict) -> str:
     return "\n".join(lines)
 
 
-# energy_created_j: how far to trust the run's forces (README: capture convergence)
+# energy_created_j: how far to trust the run's forces (docs/capture.md: convergence)
 CAPTURE_SWEEP_FIGURES = ("first_contact_s", "chaser_dz_m", "tether_tension_peak_n",
                          "winch_torque_peak_n_m", "tether_length_end_m", "energy_created_j",
                          "energy_created_1s_j")
@@ -626,7 +626,7 @@ def _add_ensemble_arguments(p: argparse.ArgumentParser,
     p.add_argument("--ensemble", type=int, default=None, metavar="N",
                    help="run N launches that differ by a tiny change of the corner speed and "
                    "print the spread of the figures (and the verdict counts of a capture; "
-                   f"README: convergence); {writes}")
+                   f"docs/capture.md: convergence); {writes}")
     p.add_argument("--spread", type=float, default=1e-9, metavar="S",
                    help="relative change of the corner speed between ensemble members "
                    "(default 1e-9)")

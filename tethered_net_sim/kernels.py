@@ -332,7 +332,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                         # a group just taken out is tested again even when no run next to
                         # it is left to solve: taken out with its neighbours (a pushing
                         # neighbour's solution made it push too), it may be stretched on
-                        # its own, and then it must take tension (README: convergence)
+                        # its own, and then it must take tension (docs/capture.md: convergence)
                         n_seen = _add_seen(g_seen_lo, g_seen_hi, n_seen, r, r, m)
                         continue
                     if q < 0 or q >= m or q <= last_end or g_scale[q] == 0.0:
@@ -374,7 +374,7 @@ def _solve_cables(x, x0, w, ch_pt, ch_ring, ch_n, sp_rest, anchor_base, winch, w
                     elif reactivate and attempt < add_rounds and lam_arr[t, g_start[g2]] == 0.0:
                         # a slack group that its neighbours' corrections would stretch past its
                         # rest length takes tension; without this the active set only shrinks,
-                        # and a light chain chatters (README: convergence). Stretches below
+                        # and a light chain chatters (docs/capture.md: convergence). Stretches below
                         # 1e-12 m, far under the positions' rounding at 100 m, are not taken:
                         # they only creep along a slack run.
                         stretch = g_c[g2]
@@ -522,7 +522,7 @@ def _implicit_turn(x, w, ch_pt, t, n, m, g_start, g_end, g_scale, g_dl, g_len, u
     positions. For a chain's odd-even transverse mode that is the map y' = (1 - a)(y + h v)
     with a = 4 T h^2 / (m l), which diverges once a > 4/3, i.e. once the tension passes
     m l / (3 h^2): 6.3 N for 0.188 g sections of 0.1 m at 1 ms, under the PD law's 20 N
-    (README, Model: stability limit). Linearising the directions about the new positions
+    (docs/model.md: stability limit). Linearising the directions about the new positions
     instead gives (I + W K) D = d for the corrections D, with K the tension's geometric stiffness
     (dlambda / l) (I - u u^T) per span: block-tridiagonal along the chain, solved here
     (Thomas, 3x3 blocks). Every tether entry but the kinematic anchor takes part and the
@@ -1140,7 +1140,7 @@ def reel_in_stop(ch_ring, ch_n, sp_rest, anchor_base, winch):
     A ring drawn up to the drum (the net pulled in to the chaser) cannot be wound on: it jams
     at the fairlead and the drum stops. Without the stop the group's rest length went on
     shrinking through zero, and a negative rest pulled with a force the solve turned into
-    energy (hundreds of joules in a gain-scheduled capture; README: the ring stop).
+    energy (hundreds of joules in a gain-scheduled capture; docs/model.md: the ring stop).
     """
     stop = np.inf
     radius = winch[W_RADIUS]

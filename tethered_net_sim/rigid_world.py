@@ -110,7 +110,7 @@ class RigidWorld:
         # the net's contacts are the kernel's. The chaser (box and drum) and the target collide
         # in PyBullet: a law that holds tension for a minute draws a free chaser onto the
         # debris (gain_scheduled, in some launches), and it must stop there, not pass through
-        # with its drum paying tether out inside the target (README: capture convergence)
+        # with its drum paying tether out inside the target (docs/capture.md: convergence)
         mass = pb.getDynamicsInfo(self.target, -1, physicsClientId=c)[0]
         if abs(mass - geometry.mass_kg) > 1e-9 * geometry.mass_kg:
             raise RuntimeError(f"PyBullet read mass {mass} from {tp.urdf_path()}, "

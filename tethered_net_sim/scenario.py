@@ -297,7 +297,7 @@ class TetherParams(_Validated):
     # folded: the deployed route's length is stowed with the net, slack like its threads;
     # threaded: laid unstretched along the stowed route, so opening the net draws tether from
     # the winch through the rings; partial: between the two, with `partial_fold_fraction` of
-    # the extra length the deployed route needs stowed with the net (README: their effect)
+    # the extra length the deployed route needs stowed with the net (docs/deployment.md)
     initial_layout: TetherLayoutName = "folded"
     partial_fold_fraction: float = _param(0.5, ge=0.0, le=1.0)
 
@@ -359,10 +359,10 @@ class WinchParams(_Validated):
     # tether's tension accelerates it and paying out never adds energy, as the thesis' drum
     # (I_w excludes the coil) requires; tether: the chaser's plus the tether's speed along
     # itself, as off a turning drum whose coil had mass: its kinetic energy comes from
-    # nowhere (README: the drum's energy)
+    # nowhere (docs/limitations.md: energy at the drum)
     payout_velocity: PayoutVelocity = "chaser"
     # tether left between the drum and a net ring reeled up to it: the ring jams at the
-    # fairlead and the drum reels in no further (a ring is not wound on; README: the ring stop)
+    # fairlead and the drum reels in no further (a ring is not wound on; docs/model.md)
     ring_stop_m: float = _non_negative(0.1)
 
     @property
@@ -400,34 +400,34 @@ class SimulationParams(_Validated):
     # fixed: every step takes `substeps`. tension: a step takes the fewest substeps n (at most
     # `substeps`) that keep the last step's peak tether tension within
     # substep_tension_fraction of the tether solve's stability limit T*(n) = n^2 m l / (3 dt^2)
-    # (README, Model: stability limit)
+    # (docs/model.md: stability limit)
     substep_rule: SubstepRule = "fixed"
     substep_tension_fraction: float = _param(0.5, gt=0.0, le=1.0)
     iterations: int = _param(1, ge=1)
     # solver iterations per substep until the net first touches the target, if more than
     # `iterations`: the opening net drawing tether through the rings from the free drum
-    # needs 4 to converge (README, capture: the opening converges at 4 iterations); the
+    # needs 4 to converge (docs/capture.md: the opening converges at 4 iterations); the
     # contact phase keeps `iterations` (no target: the whole run is before contact)
     iterations_before_contact: int = _param(1, ge=1)
     # the least substeps a step takes until the net first touches the target (1: no floor);
     # the free drum's pay-out and the opening it allows move with the substeps while the
-    # tension rule would step that phase at 1 (README, capture: the opening in the substeps)
+    # tension rule would step that phase at 1 (docs/capture.md: the opening in the substeps)
     substeps_before_contact: int = _param(1, ge=1)
     output_interval_s: float = _positive(0.05)
     # how the tension-only tether solve picks its taut groups within an iteration.
     # remove_and_add: those that would push are taken out, and slack ones that the others'
     # corrections would stretch are taken back in; remove_only: groups are only taken out
-    # (the solve before the repair: light tethers chatter; README: convergence)
+    # (the solve before the repair: light tethers chatter; docs/capture.md: convergence)
     tension_active_set: TensionActiveSet = "remove_and_add"
     # passes of remove_and_add in which slack groups may be taken back in (later passes only
     # take groups out, so the solve ends). 2 or 3 leave a snap half-solved: a wave that makes
-    # many groups taut in one step needed 4 or more (README: deployment ensembles)
+    # many groups taut in one step needed 4 or more (docs/deployment.md: ensembles)
     tension_add_rounds: int = _param(8, ge=0)
     # how a tether correction takes the turn of the tension's direction (its geometric
     # stiffness). explicit: about the predicted positions, as one XPBD projection does; it
     # diverges above m l / (3 h^2) (6.3 N for the capture tether at 1 ms). implicit: about
     # the corrected positions, stable at any tension along a straight tether; experimental
-    # (README, Model: stability limit)
+    # (docs/model.md: stability limit)
     tether_geometric_stiffness: GeometricStiffness = "explicit"
 
     def _check_consistency(self) -> None:
@@ -556,7 +556,7 @@ class ContactParams(_Validated):
     friction_coefficient: float = _non_negative(0.3)
     # the tether's own (its particles and sections); null: friction_coefficient, as for the
     # net. The thesis' tether and net are both Technora (section 3.3), so the captures keep
-    # null; a sensitivity parameter (README: capture, why closure fails)
+    # null; a sensitivity parameter (docs/capture.md: why closure fails)
     tether_friction_coefficient: float | None = _non_negative(None)
     net_node_radius_m: float = _positive(0.01)
     # an aluminium sphere of 0.75 kg (the corner mass): (3 m / (4 pi 2700 kg/m^3))^(1/3)

@@ -61,7 +61,7 @@ def energy_created_j(energy_j: np.ndarray, winch_work_j: np.ndarray, every: int 
     ``every``-th one), of the dissipated energy D = W - (E - E(0)) (winch work W, mechanical
     energy E). The sum also takes in the jitter of E's strain energy (from step-averaged
     tensions) as falls: coarser samples (``every`` > 1) leave out that jitter, and any energy
-    made and lost again between two of them (README: capture convergence)."""
+    made and lost again between two of them (docs/capture.md: convergence)."""
     energy = np.asarray(energy_j)[::every]
     dissipated = np.asarray(winch_work_j)[::every] - (energy - energy[0])
     return float(np.clip(-np.diff(dissipated), 0.0, None).sum())
@@ -374,7 +374,7 @@ class Simulation:
                 f"t = {self.time_s:.3f} s: the tether particle pool is exhausted (status "
                 f"{status}): the drum has paid out faster than {POOL_SPOOL_RATE_M_S:g} m/s "
                 "on average over the run, the budget that sizes the pool (a free drum that "
-                "runs away does this: README, known limitations; so does running a "
+                "runs away does this: docs/limitations.md; so does running a "
                 "Simulation() for longer than the duration it was made for)")
         # work of the winch's motor or bearing on drum and tethers: the step's torque times
         # the drum's mean rate (torque and rate are both positive reeling in)
@@ -484,7 +484,7 @@ class Simulation:
     def tether_excess_stretch(self) -> np.ndarray:
         """Per tether: how much longer it is than its elastic stretch allows, as a fraction,
         geometric length / (L_t (1 + T_max / EA)) - 1. Zero or less when the solver holds
-        the tether to its axial stiffness; positive when it does not (README: capture
+        the tether to its axial stiffness; positive when it does not (docs/capture.md
         convergence)."""
         ea = self.cable[K.C_EA]
         allowed = self.tether_lengths_m() * (1.0 + self.tether_max_tension_n() / ea)

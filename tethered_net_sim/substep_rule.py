@@ -1,7 +1,7 @@
 """How many XPBD substeps the next step takes.
 
 One projection of the tether is stable only up to T*(n) = n^2 m l / (3 dt^2) at n substeps
-(README, Model: stability limit), and the tension of a capture sits far under the limit of one
+(docs/model.md: stability limit), and the tension of a capture sits far under the limit of one
 substep most of the time and far over it at the snaps. A fixed count pays for the snaps on
 every step; the tension rule pays for them only while the tension needs it.
 """

@@ -18,7 +18,7 @@ CONFIGURATIONS = ("none", "center", "single", "double")
 def transverse_stability_limit_n(scenario, substeps: int | None = None) -> float | None:
     """Tension above which one XPBD projection of the tether lets its shortest transverse
     wave grow: T* = m l / (3 h^2), m and l one section's mass and length, h the substep
-    (README, Model: stability limit), at `substeps` a step (default: the scenario's, the
+    (docs/model.md: stability limit), at `substeps` a step (default: the scenario's, the
     most a step takes). More iterations raise it (2: ~3.7 times), the experimental implicit
     turn removes it on straight tethers. None without a tether."""
     if scenario.configuration == "none":

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS profile for the nodes `tnet graph` starts (FASTRTPS_DEFAULT_PROFILES_FILE, unless the
-  user has set one). Two timings change, both measured (README, Performance):
+  user has set one). Two timings change, both measured (docs/performance.md):
   - participants announce themselves for 3 s at start-up, not 0.5 s (below);
   - writers send a heartbeat every 50 ms, not 3 s: a reliable reader acknowledges what it got
     when a heartbeat asks, so at the end of a run the physics node's wait for every reader's

@@ -54,7 +54,7 @@ winch:                          # winch drum on the chaser (Table 3.1)
   payout_velocity: chaser       # chaser: a paid-out section starts at the chaser's velocity (paying out never adds energy);
                                 # tether: it leaves with the tether's speed, as off a drum whose coil had mass (README)
   ring_stop_m: 0.1              # [m] tether left between the drum and a net ring reeled up to it: the ring jams at the
-                                # fairlead and the drum reels in no further (README: the ring stop)
+                                # fairlead and the drum reels in no further (docs/model.md: the ring stop)
 
 initial_conditions:             # launch state (Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
@@ -66,15 +66,15 @@ initial_conditions:             # launch state (Table 3.2)
 simulation:                     # integrator (simulator setting)
   time_step_s: 0.001            # [s] outer time step
   duration_s: 20.0              # [s] simulated time
-  substeps: 1                   # [-] XPBD substeps per time step (README: sensitivity study)
+  substeps: 1                   # [-] XPBD substeps per time step (docs/deployment.md: substep sensitivity)
   substep_rule: fixed           # fixed | tension: every step at `substeps`, or the fewest substeps (up to `substeps`) that
-                                # keep the last step's peak tether tension within substep_tension_fraction of the limit (README: Model)
+                                # keep the last step's peak tether tension within substep_tension_fraction of the limit (docs/model.md)
   substep_tension_fraction: 0.5 # [-] of the stability limit T*(n) (tension rule only)
   iterations: 1                 # [-] solver iterations per substep
   iterations_before_contact: 1  # [-] the same until the net first touches a target (none here: the whole run)
-  substeps_before_contact: 1    # [-] the least substeps a step takes until then (1: no floor; README: capture, the opening in the substeps)
+  substeps_before_contact: 1    # [-] the least substeps a step takes until then (1: no floor; docs/capture.md, the opening in the substeps)
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
-  tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
+  tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (docs/deployment.md: ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
   output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
 

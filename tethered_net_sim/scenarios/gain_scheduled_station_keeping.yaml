@@ -33,7 +33,7 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   # [kg/m^3] density of the tether: NOT Table 3.1's 1390. The thesis' own mass ratio
   # M_CM/M_total = 0.7 (section 3.3, with M_CM = 3 kg, M_net = 1.12 kg) leaves 0.166 kg for the
   # 88 m of perimeter tether: 1.88 g/m, i.e. 149.8 kg/m^3 at r_t = 2 mm (Table 3.1's values
-  # give 17.5 g/m, and with them the net reaches the target only at 23-24 s: README, capture section).
+  # give 17.5 g/m, and with them the net reaches the target only at 23-24 s: docs/capture.md).
   density_kg_m3: 149.8
   damping_ratio: 0.1            # [-] tether damping ratio (assumption, not in the thesis)
   section_length_m: 0.1         # [m] length of one tether section: Table 3.1's l_sec
@@ -42,7 +42,7 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   # its tether was stowed; it says the net is about 60 % open (A/L^2 0.6) when it first touches the
   # target at 16.3 s (section 4.1.3, Fig 4.3). With the opening converged (4 iterations before
   # contact), ten launches of the net without a target at f = 0.45-1 give A/L^2 0.41-0.91 at 16.3 s,
-  # and 0.475 gives 0.60-0.62; twenty launches of this run arrive 0.61 open at 15.98 s (README, capture)
+  # and 0.475 gives 0.60-0.62; twenty launches of this run arrive 0.61 open at 15.98 s (docs/capture.md)
   initial_layout: partial       # folded: the deployed route's length stowed with the net (slack);
                                 # threaded: laid unstretched through the stowed rings (README)
                                 # partial: partial_fold_fraction of the extra length stowed
@@ -66,7 +66,7 @@ winch:                          # winch drum on the chaser (Table 3.1)
   payout_velocity: chaser       # chaser: a paid-out section starts at the chaser's velocity (paying out never adds energy);
                                 # tether: it leaves with the tether's speed, as off a drum whose coil had mass (README)
   ring_stop_m: 0.1              # [m] tether left between the drum and a net ring reeled up to it: the ring jams at the
-                                # fairlead and the drum reels in no further (README: the ring stop)
+                                # fairlead and the drum reels in no further (docs/model.md: the ring stop)
 
 initial_conditions:             # launch state (Table 4.1 = Table 3.2)
   corner_mass_speed_m_s: 2.5    # [m/s] shooting speed of the corner masses
@@ -105,19 +105,19 @@ simulation:                     # integrator (simulator setting)
   duration_s: 120.0             # [s] simulated time (Fig 4.8)
   substeps: 8                   # [-] XPBD substeps per time step, the most a step takes under the tension rule. The tether solve is
                                 # stable up to n^2 m l / (3 dt^2): 6.3 N at 1 substep, 25 N at 2, 400 N at 8. The PD laws hold 20 N, and the
-                                # snaps reach 100-590 N; with at most 2 some launches made 8-170 J from nowhere (README: capture convergence)
+                                # snaps reach 100-590 N; with at most 2 some launches made 8-170 J from nowhere (docs/capture.md: convergence)
   substep_rule: tension         # fixed | tension: every step at `substeps`, or the fewest substeps that keep the last
-                                # step's peak tether tension within substep_tension_fraction of the limit (README: Model)
+                                # step's peak tether tension within substep_tension_fraction of the limit (docs/model.md)
   substep_tension_fraction: 0.7 # [-] of the stability limit T*(n); here 1 substep up to 4.4 N, 2 up to 17.6 N, 3 up to 39.5 N, 8 above 215 N
-                                # (0.5 until 2026-12-18; README, Model: what 0.35, 0.5 and 0.7 give)
+                                # (0.5 until 2026-12-18; docs/model.md: which fraction)
   iterations: 1                 # [-] solver iterations per substep
   iterations_before_contact: 4  # [-] the same until the net first touches the target: the free drum's
-                                # pay-out through the rings needs 4 to converge at 1 substep (README, capture)
+                                # pay-out through the rings needs 4 to converge at 1 substep (docs/capture.md)
   substeps_before_contact: 1    # [-] the least substeps a step takes until then; 1: the tension rule's count.
                                 # The opening still moves with the substeps (8: 0.56 open, 8 m less paid out;
-                                # README, capture: the opening in the substeps)
+                                # docs/capture.md: the opening in the substeps)
   tension_active_set: remove_and_add  # remove_and_add | remove_only: the re-activating tension-only solve, or the one that only drops groups (README)
-  tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (README: deployment ensembles)
+  tension_add_rounds: 8         # [-] passes that may take slack groups back in; 2 left snaps half-solved (docs/deployment.md: ensembles)
   tether_geometric_stiffness: explicit  # explicit | implicit: how a tether correction takes the turn of the tension's direction; explicit diverges above m l / (3 h^2), implicit is experimental (README)
   output_interval_s: 0.05       # [s] sampling interval of recorded outputs, >= time_step_s
 
