@@ -1,10 +1,11 @@
 """Parameter sweeps (`tethered_net_sim.sweep`, `tnet sweep`): the grid, its validation, and
 that running the points in worker processes gives each point's own run, bit for bit."""
 import json
+import math
 
 import pytest
 
-from tethered_net_sim import cli, sweep
+from tethered_net_sim import cli, sweep, workers
 from tethered_net_sim.deployment import run_deployment
 from tethered_net_sim.errors import SimulationError
 from tethered_net_sim.scenario import ScenarioError, load_scenario
@@ -36,6 +37,19 @@ def test_the_grid_is_the_product_of_the_axes_with_the_fixed_overrides_everywhere
 def test_a_bad_grid_is_refused_before_anything_runs_naming_what_is_wrong(vary, fixed, words):
     with pytest.raises(ScenarioError, match=words.replace(".", r"\.")):
         sweep.grid_points("double", vary, fixed)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_run_each_keeps_the_items_order_and_reports_every_run_once(jobs):
+    """Results come back in the items' order whichever worker ends first, and on_done hears of
+    each item once, with the count of runs ended so far."""
+    items = [9.0, 4.0, 1.0, 16.0, 25.0]
+    heard = []
+    out = workers.run_each(math.sqrt, items, jobs, lambda k, n, v: heard.append((k, n, v)))
+    assert out == [3.0, 2.0, 1.0, 4.0, 5.0]
+    assert sorted(k for k, _, _ in heard) == list(range(len(items)))
+    assert [n for _, n, _ in heard] == list(range(1, len(items) + 1))
+    assert all(v == out[k] for k, _, v in heard)
 
 
 def test_worker_processes_give_each_points_own_run_bit_for_bit():

@@ -15,6 +15,7 @@ from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, lo
                        parse_override)
 from .sweep import grid_value_text, value_text
 from .target_model import TargetModelError
+from .workers import run_each
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")
 
@@ -106,28 +107,14 @@ def _check_jobs(args: argparse.Namespace, scenarios: int = 1) -> None:
                             "parallel: give --ensemble N or 'all' too", "--jobs")
 
 
-def _indexed(job: tuple) -> tuple:
-    work, k, item = job
-    return k, work(item)
-
-
 def _each(jobs: int, work, items: list, names: list[str], quiet: bool) -> list:
-    """``work(item)`` for every item, results in order: here, or over ``jobs`` worker
-    processes (spawned, not forked: a forked PyBullet or numba state is not the worker's own;
-    leaving the block for any reason terminates the workers), saying on stderr as each one
-    ends. The runs are independent and deterministic, so the results are the same."""
-    if jobs == 1 or len(items) < 2:
-        return [work(item) for item in items]
-    import multiprocessing
+    """``work(item)`` for every item, results in order (``workers.run_each``), saying on
+    stderr as each one ends when they run in worker processes."""
+    def said(k: int, done: int, _value: object) -> None:
+        print(f"{names[k]}: done ({done}/{len(items)})", file=sys.stderr, flush=True)
 
-    out: list = [None] * len(items)
-    with multiprocessing.get_context("spawn").Pool(min(jobs, len(items))) as pool:
-        for done, (k, value) in enumerate(pool.imap_unordered(
-                _indexed, [(work, k, item) for k, item in enumerate(items)]), start=1):
-            out[k] = value
-            if not quiet:
-                print(f"{names[k]}: done ({done}/{len(items)})", file=sys.stderr, flush=True)
-    return out
+    parallel = jobs > 1 and len(items) > 1
+    return run_each(work, items, jobs, said if parallel and not quiet else None)
 
 
 def _overrides(args: argparse.Namespace) -> dict:

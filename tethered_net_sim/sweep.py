@@ -1,9 +1,10 @@
 """Parameter sweeps: a grid of scenario overrides, each point an ensemble, run on every core.
 
-A controls engineer compares gains or contact assumptions on a grid of settings (the README's
-sensitivity tables are such grids). Because a capture is chaotic in its launch (`ensemble`),
-each point of the grid can be an ensemble of launches 1e-9 apart, and the points are compared
-on their verdict counts and the spread of their figures, not on one run each.
+A controls engineer compares gains or contact assumptions on a grid of settings (the
+sensitivity tables of docs/capture.md are such grids). Because a capture is chaotic in its
+launch (`ensemble`), each point of the grid can be an ensemble of launches 1e-9 apart, and the
+points are compared on their verdict counts and the spread of their figures, not on one run
+each.
 
 Every point's scenario is loaded, and so validated, before anything runs: a bad key or value
 stops the sweep at once with the scenario loader's error, naming the key. The runs are
@@ -14,7 +15,6 @@ wall time: member k of a point gives the same final state as `run_capture` (or
 from __future__ import annotations
 
 import itertools
-import multiprocessing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -22,6 +22,7 @@ from .ensemble import (EnsembleResult, deployment_figures, member_record, member
                        stopped_record)
 from .errors import SimulationError
 from .scenario import Scenario, ScenarioError, load_scenario
+from .workers import run_each
 
 #: most grid points x members a sweep may run (a typo in a range should not start 10,000 runs)
 MAX_RUNS = 2000
@@ -118,17 +119,8 @@ def run_sweep(points: Sequence[SweepPoint], members: int = 1, spread: float = 1e
         if on_done is not None:
             on_done(sum(m is not None for m in out), len(runs), points[i], out[k])
 
-    jobs_in = [(k, member, kind) for k, (_, _, member) in enumerate(runs)]
-    if jobs == 1 or len(runs) == 1:
-        for job in jobs_in:
-            record(*_run_or_stop(job))
-    else:
-        # spawn, not fork: a forked PyBullet or numba state is not the worker's own. Leaving
-        # the block for any reason (Ctrl-C, SIGTERM, an error) terminates the workers.
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(processes=min(jobs, len(runs))) as pool:
-            for done in pool.imap_unordered(_run_or_stop, jobs_in):
-                record(*done)
+    run_each(_run_or_stop, [(k, member, kind) for k, (_, _, member) in enumerate(runs)], jobs,
+             lambda _k, _done, ended: record(*ended))
     results = []
     for i, p in enumerate(points):
         mine = [out[k] for k, run in enumerate(runs) if run[0] == i]
