@@ -156,6 +156,14 @@ def test_verdicts_on_scripted_series():
     v = evaluate_capture(slipped, 3.0, scenario, geometry)
     assert "at the least 30 % of the perimeter nodes were beyond it (t = 5.00 s)" in (
         v.closure.evidence)
+    # read on the tether's own perimeter segments too (the thesis' wording), in the phase only
+    assert "tether's perimeter" not in v.closure.evidence    # a run without the column
+    slipped["tether_perimeter_far_side_min_m"] = np.array([-9.0, 0.4, 0.9, 0.2, -0.3, -1.5,
+                                                           -1.0])
+    v = evaluate_capture(slipped, 3.0, scenario, geometry)
+    assert ("on the tether's perimeter segments, as the thesis words it, lowest -1.500 m at "
+            "t = 5.00 s") in v.closure.evidence
+    del slipped["tether_perimeter_far_side_min_m"]
     # a closure that failed and ended closed says since when
     back = dict(good, perimeter_far_side_min_m=np.array([-1, 0.5, -0.2, 1.5, 2.0, 2.0, 2.0]))
     v = evaluate_capture(back, 3.0, scenario, geometry)

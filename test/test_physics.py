@@ -151,6 +151,18 @@ def test_a_tether_starts_with_its_route_in_its_parts(configuration, sides, layou
             assert main == pytest.approx(chaser_distance_m - exit_m, rel=1e-9)
 
 
+def test_the_perimeter_tether_points_run_from_the_attachment_to_the_corner_ring():
+    """What the closure evidence reads on the tether: laid unstretched along the stowed route
+    (`threaded`), single's perimeter points form a polyline as long as its perimeter part, and
+    `center`, with no perimeter part, has none."""
+    with _sim("single", tether__initial_layout="threaded") as sim:
+        points = sim.perimeter_tether_points()
+        length_m = np.linalg.norm(np.diff(points, axis=0), axis=1).sum()
+        assert length_m == pytest.approx(sim.tether_parts_m()[0, 2], rel=1e-9)
+    with _sim("center") as sim:
+        assert sim.perimeter_tether_points().shape == (0, 3)
+
+
 def test_the_tether_parts_of_center_are_all_main():
     with _sim("center") as sim:
         parts = sim.tether_parts_m()

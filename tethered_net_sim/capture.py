@@ -283,6 +283,10 @@ class _Sampler:
         self.add("mouth_area_ratio", mouth_area_ratio(x, self.perimeter,
                                                       sim.scenario.net.side_length_m))
         self.add("perimeter_far_side_min_m", heights.min())
+        # the same read on the tether itself, as the thesis words closure (NaN without one)
+        tether = sim.perimeter_tether_points()
+        self.add("tether_perimeter_far_side_min_m",
+                 far_side_heights_m(tether, tgt, pos).min() if len(tether) else math.nan)
         # how much of the perimeter is beyond the plane: says how far a failed closure failed
         self.add("perimeter_far_side_fraction", float((heights > 0.0).mean()))
         # the mouth's crown: corners hanging beyond the edge middles (they swing on round the

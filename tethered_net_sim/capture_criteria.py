@@ -7,6 +7,8 @@ The thesis states them qualitatively; here each is a verdict with the evidence t
   far side of the target for the whole closure phase. "Far side": beyond the plane through the
   target's centre of mass normal to the line from the chaser to it, i.e. height h > 0 along
   that line; the closure phase runs from the first command the law marks `closing` to the end.
+  The evidence also gives the same reading on the tether's own perimeter parts, as the thesis
+  words the criterion (series column `tether_perimeter_far_side_min_m`).
 - slip-off: the mouth area A/L^2 grows again after closure was attempted: once it has fallen
   below its value at the start of the closure phase, a rise of more than
   `metrics.slip_area_increase` above its running minimum.
@@ -224,6 +226,13 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
         k_least = k0 + int(np.argmin(fraction[k0:]))
         share = (f"; at the least {100 * float(fraction[k_least]):.0f} % of the perimeter "
                  f"nodes were beyond it (t = {t[k_least]:.2f} s)")
+    # the thesis words closure on the tether: the same reading on its perimeter parts
+    on_tether = ""
+    tether_heights = series.get("tether_perimeter_far_side_min_m")   # absent from older runs
+    if tether_heights is not None and not np.isnan(tether_heights[k0:]).all():
+        k_tether = k0 + int(np.nanargmin(tether_heights[k0:]))
+        on_tether = (f"; on the tether's perimeter segments, as the thesis words it, lowest "
+                     f"{float(tether_heights[k_tether]):+.3f} m at t = {t[k_tether]:.2f} s")
     # a failed closure may still end closed: since when the whole perimeter is beyond again
     again = ""
     near = np.nonzero(h_phase <= 0.0)[0]
@@ -238,7 +247,7 @@ def evaluate_capture(series: dict[str, np.ndarray], first_contact_s: float | Non
         f"closure phase from t = {t0:.2f} s; lowest perimeter node {h_worst:+.3f} m beyond the "
         f"target's centre plane at t = {t[k_worst]:.2f} s"
         + (" (on the near side: the perimeter came back over the target)" if h_worst <= 0
-           else "") + share + again + _reel_in_sources(series, k0, k_judge))
+           else "") + share + on_tether + again + _reel_in_sources(series, k0, k_judge))
 
     # slip-off: the area grows again after it started to close
     rise = scenario.metrics.slip_area_increase

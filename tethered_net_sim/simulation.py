@@ -468,6 +468,19 @@ class Simulation:
             out[t, 0] = lengths[t] - out[t, 1] - out[t, 2]
         return out
 
+    def perimeter_tether_points(self) -> np.ndarray:
+        """(n, 3): the particles of every tether's perimeter part, from its attachment to its
+        corner ring (the part that `tether_parts_m` calls perimeter): what the thesis' closure
+        criterion watches ("the perimeter segments of the tether", section 4.1.2). Empty for
+        a configuration without a perimeter part."""
+        parts = []
+        for t in range(self.n_tethers):
+            n = int(self.ch_n[t])
+            rings = np.nonzero(self.ch_ring[t, :n])[0]
+            if len(rings) >= 2:
+                parts.append(self.x[self.ch_pt[t, : int(rings[-2]) + 1]])
+        return np.concatenate(parts) if parts else np.empty((0, 3))
+
     def tether_rates_m_s(self) -> np.ndarray:
         """Spooling rate dL_t/dt of each tether (positive paying out)."""
         return np.full(self.n_tethers, -self.winch_radius_m * self.winch[K.W_OMEGA])
