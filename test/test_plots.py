@@ -119,3 +119,43 @@ def test_main_cylinder_of_the_zenit2_is_its_stage_body():
     axis, radius, half = main_cylinder(geometry)
     assert radius == pytest.approx(1.95) and half == pytest.approx(4.0)
     np.testing.assert_allclose(np.abs(axis), [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_the_closure_panel_draws_what_the_verdicts_read():
+    """Panel (e) of capture.png: the lowest perimeter height on the net's nodes and on the
+    tether's segments, against the zero line the closure criterion uses, and the enclosed
+    fraction at the samples that have one (once a second) with its 0.9 line; a series from
+    an older recording, without the tether column, gets the net's line alone."""
+    import matplotlib.pyplot as plt
+
+    from tethered_net_sim.capture_criteria import ENCLOSED_FRACTION
+    from tethered_net_sim.capture_plots import _plot_closure
+
+    n = 41
+    s = capture_series(n)
+    s["perimeter_far_side_min_m"] = np.linspace(3.0, -6.0, n)
+    s["tether_perimeter_far_side_min_m"] = np.linspace(2.5, -5.0, n)
+    cover = np.full(n, np.nan)
+    cover[::10] = [0.95, 0.93, 0.9, 0.88, 0.86]
+    s["enclosure_fraction"] = cover
+    fig, ax = plt.subplots()
+    _plot_closure(ax, s)
+    drawn = {line.get_label(): line for line in ax.get_lines()}
+    np.testing.assert_array_equal(drawn["lowest of the net perimeter nodes"].get_ydata(),
+                                  s["perimeter_far_side_min_m"])
+    np.testing.assert_array_equal(drawn["lowest of the tether perimeter segments"].get_ydata(),
+                                  s["tether_perimeter_far_side_min_m"])
+    assert any(list(line.get_ydata()) == [0.0, 0.0] for line in ax.get_lines())
+    twin = [other for other in fig.axes if other is not ax][0]
+    cover_line, threshold = twin.get_lines()
+    np.testing.assert_array_equal(cover_line.get_ydata(), cover[::10])
+    np.testing.assert_array_equal(cover_line.get_xdata(), s["time_s"][::10])
+    assert list(threshold.get_ydata()) == [ENCLOSED_FRACTION] * 2
+    plt.close(fig)
+    old = dict(s)
+    del old["tether_perimeter_far_side_min_m"]
+    fig, ax = plt.subplots()
+    _plot_closure(ax, old)
+    assert [line.get_label() for line in ax.get_lines() if not line.get_label().startswith(
+        "_")] == ["lowest of the net perimeter nodes"]
+    plt.close(fig)

@@ -10,7 +10,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .capture import CaptureResult, Snapshot  # noqa: E402
-from .capture_criteria import far_side_heights_m, tether_part_columns  # noqa: E402
+from .capture_criteria import (ENCLOSED_FRACTION, far_side_heights_m,  # noqa: E402
+                               tether_part_columns)
 from .net_model import perimeter_order  # noqa: E402
 from .plots import _arrays, _require  # noqa: E402  (the deployment plots' series checks)
 from .target_model import SHAPE_CYLINDER, TargetGeometry  # noqa: E402
@@ -53,7 +54,7 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     """Winch rate, tether length, winch torque and chaser position against time."""
     s = result.series
     t = s["time_s"]
-    fig, axes = plt.subplots(4, 1, figsize=(8.5, 10.5), sharex=True)
+    fig, axes = plt.subplots(5, 1, figsize=(8.5, 13.0), sharex=True)
     ax = axes[0]
     ax.plot(t, s["winch_rate_rad_s"], label="measured", linewidth=1.0)
     ax.plot(t, s["winch_rate_cmd_rad_s"], "k--", label="commanded", linewidth=0.9)
@@ -78,11 +79,11 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     ax = axes[3]
     ax.plot(t, s["chaser_z_m"] - s["chaser_z_m"][0], color="tab:green")
     ax.set_ylabel(r"$\Delta z_{ch}$ (m)")
-    ax.set_xlabel("time (s)")
     ax.set_title("(d) chaser vertical position change")
     ax2 = ax.twinx()
     ax2.plot(t, s["chaser_az_m_s2"], color="tab:grey", linewidth=0.5, alpha=0.6)
     ax2.set_ylabel(r"$a_z$ (m/s$^2$)", color="tab:grey")
+    _plot_closure(axes[4], s)
     handles = []
     seen = set()
     for a in axes:
@@ -101,6 +102,43 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _plot_closure(ax, s: dict) -> None:
+    """What the closure and containment verdicts read: the perimeter's lowest point beyond
+    the target's centre plane (closure wants it above 0 all through the closure phase), on the
+    net's perimeter nodes and on the tether's own perimeter segments, and the share of
+    directions from the target that meet the net (containment wants 0.9 to the end). Columns
+    missing from an older recording are left out."""
+    t = s["time_s"]
+    closing = np.asarray(s.get("closing", np.zeros(len(t)))) > 0.5
+    k0 = int(np.argmax(closing)) if closing.any() else 0
+    drawn, lowest_m = False, 0.0
+    for column, label in (("perimeter_far_side_min_m", "net perimeter nodes"),
+                          ("tether_perimeter_far_side_min_m", "tether perimeter segments")):
+        values = s.get(column)
+        if values is not None and np.isfinite(values).any():
+            ax.plot(t, values, linewidth=0.9, label=f"lowest of the {label}")
+            drawn = True
+            if np.isfinite(values[k0:]).any():
+                lowest_m = min(lowest_m, float(np.nanmin(values[k0:])))
+    if drawn:   # the closure phase's range: the approach from far below would flatten it
+        ax.set_ylim(bottom=lowest_m - 1.0)
+    ax.axhline(0.0, color="k", linewidth=0.8)
+    ax.set_ylabel("beyond the target's\ncentre plane (m)")
+    ax.set_xlabel("time (s)")
+    ax.set_title("(e) closure: the perimeter's lowest point (> 0: beyond the target); "
+                 "containment: enclosure")
+    cover = s.get("enclosure_fraction")
+    if cover is not None and np.isfinite(cover).any():
+        twin = ax.twinx()
+        ok = np.isfinite(cover)
+        twin.plot(t[ok], cover[ok], color="tab:purple", linewidth=0.8, label="enclosed fraction")
+        twin.axhline(ENCLOSED_FRACTION, color="tab:purple", linestyle=":", linewidth=0.8)
+        twin.set_ylim(0.0, 1.05)
+        twin.set_ylabel("enclosed fraction", color="tab:purple")
+    if drawn:
+        ax.legend(loc="lower left", fontsize=8)
 
 
 # panels of the comparison figure: (column, y label, title); "chaser_dz" is chaser_z_m less
