@@ -446,6 +446,12 @@ class Simulation:
                 self.winch_radius_m * theta
         return out
 
+    def _centre_and_corner_rings(self, t: int) -> tuple[int, int] | None:
+        """Chain indices of tether t's centre ring and corner ring (the chain runs from the
+        attachment to the drum, so they are its last two rings), or None without two rings."""
+        rings = np.nonzero(self.ch_ring[t, : int(self.ch_n[t])])[0]
+        return (int(rings[-1]), int(rings[-2])) if len(rings) >= 2 else None
+
     def tether_parts_m(self) -> np.ndarray:
         """(n_tethers, 3): the unstretched tether in each part of the closing mechanism,
         main (drum to the centre ring), diagonal (centre ring to the next ring: a corner)
@@ -456,13 +462,12 @@ class Simulation:
         out = np.full((self.n_tethers, 3), np.nan)
         lengths = self.tether_lengths_m()
         for t in range(self.n_tethers):
-            n = int(self.ch_n[t])
-            rings = np.nonzero(self.ch_ring[t, :n])[0]
-            if len(rings) < 2:
+            rings = self._centre_and_corner_rings(t)
+            if rings is None:
                 out[t, 0] = lengths[t]
                 continue
             rest = self.sp_rest[t]
-            centre, corner = int(rings[-1]), int(rings[-2])   # attachment first
+            centre, corner = rings
             out[t, 2] = rest[:corner].sum()
             out[t, 1] = rest[corner:centre].sum()
             out[t, 0] = lengths[t] - out[t, 1] - out[t, 2]
@@ -475,10 +480,9 @@ class Simulation:
         a configuration without a perimeter part."""
         parts = []
         for t in range(self.n_tethers):
-            n = int(self.ch_n[t])
-            rings = np.nonzero(self.ch_ring[t, :n])[0]
-            if len(rings) >= 2:
-                parts.append(self.x[self.ch_pt[t, : int(rings[-2]) + 1]])
+            rings = self._centre_and_corner_rings(t)
+            if rings is not None:
+                parts.append(self.x[self.ch_pt[t, : rings[1] + 1]])
         return np.concatenate(parts) if parts else np.empty((0, 3))
 
     def tether_rates_m_s(self) -> np.ndarray:
