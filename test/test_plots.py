@@ -64,7 +64,8 @@ def capture_series(n: int = 40, drop_m: float = 0.0) -> dict[str, np.ndarray]:
     t_s = np.linspace(0.0, 60.0, n)
     return {"time_s": t_s, "winch_rate_rad_s": np.sin(t_s), "tether_length_max_m": 80.0 - t_s,
             "winch_torque_n_m": np.abs(np.cos(t_s)), "chaser_z_m": -drop_m * t_s / 60.0,
-            "mouth_area_ratio": np.exp(-t_s / 20.0)}
+            "mouth_area_ratio": np.exp(-t_s / 20.0), "closing": (t_s >= 24.0).astype(float),
+            "perimeter_far_side_min_m": 2.0 - t_s / 10.0}
 
 
 def test_capture_comparison_plot_overlays_the_scenarios(tmp_path):

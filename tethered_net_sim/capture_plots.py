@@ -149,19 +149,23 @@ _COMPARE_PANELS = (
     ("winch_torque_n_m", r"$\tau_w$ (N m), >0 reels in", "(c) winch torque"),
     ("chaser_dz", r"$\Delta z_{ch}$ (m)", "(d) chaser vertical position change"),
     ("mouth_area_ratio", r"$A_{net}/L_{net}^2$", "(e) mouth-area ratio"),
+    ("perimeter_far_side_min_m", "lowest perimeter node\nbeyond the target (m)",
+     "(f) closure: the perimeter's lowest point beyond the target's centre plane (> 0)"),
 )
 
 
 def plot_capture_comparison(series: dict[str, dict], path: Path) -> Path:
-    """The scenarios' winch rate, L_t, torque, chaser z and mouth area overlaid, one line
-    per scenario (`tnet capture all`): the control laws compared on one page."""
-    keys = ["time_s", "chaser_z_m", *(p[0] for p in _COMPARE_PANELS if p[0] != "chaser_dz")]
+    """The scenarios' winch rate, L_t, torque, chaser z, mouth area and the closure
+    criterion's reading overlaid, one line per scenario (`tnet capture all`): the control
+    laws compared on one page."""
+    keys = ["time_s", "chaser_z_m", "closing",
+            *(p[0] for p in _COMPARE_PANELS if p[0] != "chaser_dz")]
     checked = {}
     for name, s in series.items():
         checked[name] = arrays = _arrays(name, s, keys)
         _require(name, arrays, keys)
         arrays["chaser_dz"] = arrays["chaser_z_m"] - arrays["chaser_z_m"][0]
-    fig, axes = plt.subplots(len(_COMPARE_PANELS), 1, figsize=(8.5, 12.5), sharex=True)
+    fig, axes = plt.subplots(len(_COMPARE_PANELS), 1, figsize=(8.5, 14.5), sharex=True)
     for ax, (column, ylabel, title) in zip(axes, _COMPARE_PANELS):
         for name, arrays in checked.items():
             ax.plot(arrays["time_s"], arrays[column], linewidth=0.9, label=name)
@@ -170,6 +174,12 @@ def plot_capture_comparison(series: dict[str, dict], path: Path) -> Path:
         ax.grid(True, alpha=0.3)
     for level, style in ((36.0, "--"), (33.0, ":")):
         axes[1].axhline(level, color="grey", linestyle=style, linewidth=0.8)
+    axes[-1].axhline(0.0, color="k", linewidth=0.8)
+    # the closure phases' range: the approach from far below would flatten it
+    phases = [a["perimeter_far_side_min_m"][a["closing"] > 0.5] for a in checked.values()]
+    phases = [p for p in phases if np.isfinite(p).any()]
+    if phases:
+        axes[-1].set_ylim(bottom=min(0.0, min(float(np.nanmin(p)) for p in phases)) - 1.0)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle("Capture: " + ", ".join(series))
