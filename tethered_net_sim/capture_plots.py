@@ -104,6 +104,17 @@ def plot_capture(result: CaptureResult, path: Path) -> Path:
     return path
 
 
+def _closure_floor_m(curves: list[tuple[np.ndarray, np.ndarray]]) -> float | None:
+    """Bottom of a closure panel's y range: 1 m under the lowest of the (values, mask)
+    curves where the mask holds (the closure phase), and never above -1 m; None when no
+    curve has a finite value there. The approach from far below would flatten the range."""
+    phases = [values[mask] for values, mask in curves]
+    phases = [p for p in phases if np.isfinite(p).any()]
+    if not phases:
+        return None
+    return min(0.0, min(float(np.nanmin(p)) for p in phases)) - 1.0
+
+
 def _plot_closure(ax, s: dict) -> None:
     """What the closure and containment verdicts read: the perimeter's lowest point beyond
     the target's centre plane (closure wants it above 0 all through the closure phase), on the
@@ -112,18 +123,17 @@ def _plot_closure(ax, s: dict) -> None:
     missing from an older recording are left out."""
     t = s["time_s"]
     closing = np.asarray(s.get("closing", np.zeros(len(t)))) > 0.5
-    k0 = int(np.argmax(closing)) if closing.any() else 0
-    drawn, lowest_m = False, 0.0
+    phase = closing if closing.any() else np.ones(len(t), dtype=bool)   # free: the whole run
+    curves = []
     for column, label in (("perimeter_far_side_min_m", "net perimeter nodes"),
                           ("tether_perimeter_far_side_min_m", "tether perimeter segments")):
         values = s.get(column)
         if values is not None and np.isfinite(values).any():
             ax.plot(t, values, linewidth=0.9, label=f"lowest of the {label}")
-            drawn = True
-            if np.isfinite(values[k0:]).any():
-                lowest_m = min(lowest_m, float(np.nanmin(values[k0:])))
-    if drawn:   # the closure phase's range: the approach from far below would flatten it
-        ax.set_ylim(bottom=lowest_m - 1.0)
+            curves.append((values, phase))
+    bottom = _closure_floor_m(curves)
+    if bottom is not None:
+        ax.set_ylim(bottom=bottom)
     ax.axhline(0.0, color="k", linewidth=0.8)
     ax.set_ylabel("beyond the target's\ncentre plane (m)")
     ax.set_xlabel("time (s)")
@@ -137,7 +147,7 @@ def _plot_closure(ax, s: dict) -> None:
         twin.axhline(ENCLOSED_FRACTION, color="tab:purple", linestyle=":", linewidth=0.8)
         twin.set_ylim(0.0, 1.05)
         twin.set_ylabel("enclosed fraction", color="tab:purple")
-    if drawn:
+    if curves:
         ax.legend(loc="lower left", fontsize=8)
 
 
@@ -175,11 +185,10 @@ def plot_capture_comparison(series: dict[str, dict], path: Path) -> Path:
     for level, style in ((36.0, "--"), (33.0, ":")):
         axes[1].axhline(level, color="grey", linestyle=style, linewidth=0.8)
     axes[-1].axhline(0.0, color="k", linewidth=0.8)
-    # the closure phases' range: the approach from far below would flatten it
-    phases = [a["perimeter_far_side_min_m"][a["closing"] > 0.5] for a in checked.values()]
-    phases = [p for p in phases if np.isfinite(p).any()]
-    if phases:
-        axes[-1].set_ylim(bottom=min(0.0, min(float(np.nanmin(p)) for p in phases)) - 1.0)
+    bottom = _closure_floor_m([(a["perimeter_far_side_min_m"], a["closing"] > 0.5)
+                               for a in checked.values()])
+    if bottom is not None:
+        axes[-1].set_ylim(bottom=bottom)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle("Capture: " + ", ".join(series))
@@ -230,7 +239,8 @@ def plot_snapshot_sections(result: CaptureResult, path: Path) -> Path | None:
     body_axis, radius, half = cylinder
     n = result.scenario.net.nodes_per_side
     n_nodes = n * n
-    perimeter = np.append(perimeter_order(n), perimeter_order(n)[0])   # a closed loop
+    loop = perimeter_order(n)
+    perimeter = np.append(loop, loop[0])   # a closed loop
     views = [section_coordinates(snap.net_positions_m, snap.target_position_m,
                                  snap.target_rotation, snap.chaser_position_m, body_axis)
              for snap in snaps]
