@@ -2,7 +2,9 @@
 
 Everything that runs once per particle per substep lives here, compiled with numba. The
 plain-Python references the tests compare against are `reference.py` (explicit spring-damper
-integration in numpy) and each kernel's own `py_func` (the same source run uncompiled).
+integration in numpy) and this module's own source run uncompiled (``NUMBA_DISABLE_JIT=1``),
+which must give the compiled state bit for bit (test_kernels_reference). So write the
+arithmetic the same for both: products, not ``** 2`` (numpy rounds a power through pow()).
 
 Conventions
 - Tension-only constraints: XPBD multipliers are <= 0; tension = -lambda / h_sub**2.
@@ -1374,8 +1376,13 @@ def peak_tension(ent_tension, ch_n):
 
 @njit(cache=True)
 def _span_length(x, p, q):
-    return np.sqrt((x[q, 0] - x[p, 0]) ** 2 + (x[q, 1] - x[p, 1]) ** 2
-                   + (x[q, 2] - x[p, 2]) ** 2)
+    # products, not ** 2: compiled, numba squares by multiplying, while numpy's scalar ** 2
+    # calls pow(), which can round the last bit differently; the uncompiled reference run
+    # must give the same bits (test_kernels_reference)
+    dx = x[q, 0] - x[p, 0]
+    dy = x[q, 1] - x[p, 1]
+    dz = x[q, 2] - x[p, 2]
+    return np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 @njit(cache=True, inline="always")
