@@ -23,9 +23,10 @@ SMALL_NET = {"net.side_length_m": 8.0, "net.mesh_length_m": 1.0}
 
 
 def _capture() -> list[str]:
-    """The double tether meets the Zenit-2 (cylinders, friction, tether capsules) 1.27 s in,
-    with the drum free, then paying out, reeling in (rings passed, sections taken onto the
-    drum) and locked; the capture verdicts read the enclosure rays."""
+    """The double tether's net meets the Zenit-2 (cylinders, friction) 1.27 s in, and the
+    tether's capsules do from 2.1 s, with the drum free, then paying out, reeling in (rings
+    passed, sections taken onto the drum) and locked; the capture verdicts read the
+    enclosure rays."""
     from controllers import make_law
     from tethered_net_sim.capture import CaptureRun
     from tethered_net_sim.scenario import load_scenario
@@ -38,7 +39,7 @@ def _capture() -> list[str]:
         {"start_s": 1.8, "mode": "locked", "phase": "locked", "closing": True},
     ]
     scenario = load_scenario("open_loop", {
-        **SMALL_NET, "target.position_m": [0.3, -0.2, -4.3], "simulation.duration_s": 2.0,
+        **SMALL_NET, "target.position_m": [0.3, -0.2, -4.3], "simulation.duration_s": 2.5,
         "control.open_loop.segments": segments})
     digests = []
     with CaptureRun(scenario) as run:

@@ -2,10 +2,12 @@
 
 `kernels.py` is compiled with numba; with ``NUMBA_DISABLE_JIT=1`` numba leaves every
 function as the Python it is written in, run by CPython and numpy. The cases in
-`_kernel_cases.py` step every branch of the kernels that the shipped scenarios reach (net,
+`_kernel_cases.py` step nearly every branch of the kernels that the shipped scenarios
+reach, all but the error returns (measured with a line trace of the uncompiled run: the net,
 tether groups through rings, the implicit turn, the three drum modes with the torque and
-rate limits and the ring stop, pay-out, reel-in and the split of long spans, contact with
-cylinders, boxes and spheres, friction, the swept test, the enclosure rays). Both runs must
+rate limits and the ring stop, pay-out, reel-in and the split of long spans, contact of
+nodes and tether capsules with cylinders, boxes and spheres, friction, the swept test, the
+enclosure rays). Both runs must
 give the same state to the bit at every 50th step: the arithmetic is the same IEEE double
 arithmetic in the same order, so any difference is a kernel whose compiled meaning is not
 its source's (a different rounding, an uninitialised read, an integer overflow, a typing
