@@ -14,6 +14,7 @@ Usage: python scripts/benchmark.py [--repeats N] [--scenarios NAME ...] [--graph
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import tempfile
 import time
@@ -59,6 +60,19 @@ def _report_forced_stops(what: str, run) -> None:
               + _log_tail(run.out_dir / "logs" / f"{label}.log", lines=40), flush=True)
 
 
+def _report_loop(what: str, run) -> None:
+    """Where the physics node's stepping loop spent its wall time (its published.json)."""
+    path = run.out_dir / "published.json"
+    if not path.exists():
+        return
+    w = json.loads(path.read_text()).get("wall_s")
+    if w:
+        print(f"  {what}: physics node loop {w['loop']:.2f} s = physics steps "
+              f"{w['physics_steps']:.2f} + awaiting the controllers "
+              f"{w['awaiting_controllers']:.2f} + sampling {w['sampling']:.2f} + messages "
+              f"{w['messages']:.2f} (+ the rest)", flush=True)
+
+
 def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[float],
                                                  list[float], list[Path]]:
     """(headless, graph, physics-node, graph-with-recorder walls, bags), runs interleaved."""
@@ -78,12 +92,14 @@ def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[
             _report_forced_stops(f"graph run {i}", run)
             graph.append(run.wall_time_s)
             physics.append(run.report["wall_time_s"])
+            _report_loop(f"graph run {i}", run)
             write_capture_outputs(result, Path(tmp) / f"headless{i}", plots=False)
             rec = run_graph(scenario, Path(tmp) / f"recorded{i}",
                             bag_path=bag_dir / f"{name}_{i}.mcap")
             _report_forced_stops(f"recorded run {i}", rec)
             print(f"  recorded run {i}: {rec.wall_time_s:.2f} s, physics node "
                   f"{rec.report['wall_time_s']:.2f} s", flush=True)
+            _report_loop(f"recorded run {i}", rec)
             recorded.append(rec.wall_time_s)
             bags.append(rec.bag_path)
             for out in (run.out_dir, rec.out_dir):

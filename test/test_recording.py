@@ -65,6 +65,17 @@ def test_counts_equal_what_was_published(recording):
     assert set(bag.topics) == set(GRAPH_TOPICS) - {"/chaser/station_keeping/status"}
 
 
+def test_the_physics_node_says_where_its_wall_time_went(recording):
+    """published.json splits the stepping loop's wall time into its parts (the benchmark
+    prints them): each is positive, and together they are the loop, all but its
+    bookkeeping (a few percent at most)."""
+    _, _, published, _ = recording
+    w = published["wall_s"]
+    parts = ("physics_steps", "awaiting_controllers", "sampling", "messages")
+    assert all(w[p] > 0.0 for p in parts), w
+    assert 0.9 * w["loop"] < sum(w[p] for p in parts) <= w["loop"], w
+
+
 def test_rosbags_reads_and_deserializes_every_message(recording):
     from rosbags.highlevel import AnyReader
 

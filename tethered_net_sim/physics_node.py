@@ -185,6 +185,10 @@ class PhysicsNode(Node):
         self.rejected_commands = 0
         self.published: dict[str, int] = {}      # messages sent, per topic
         self.tick_resends = 0
+        # where the stepping loop's wall time went (published.json, the log, the benchmark):
+        # physics steps, lockstep waits for the controllers' answers, sampling the outputs,
+        # sending messages; the loop's remainder is the control bookkeeping and any pacing
+        self.wall_s: dict[str, float] = {}
         self.add_on_set_parameters_callback(self._on_set)
         self.get_logger().info(
             f"scenario {scenario.name!r}: {self.run.duration_s} s of sim time in steps of "
@@ -358,11 +362,16 @@ class PhysicsNode(Node):
         sim = run.sim
         every = self._every
         wall0 = time.monotonic()
+        clock = time.perf_counter
+        loop0 = clock()
+        # wall time spent on: physics steps, awaiting answers, sampling, sending messages
+        steps_s = awaiting_s = sampling_s = messages_s = 0.0
         while True:
             k = sim.step_count
             ns = sim.time_ns
             law_due, keeper_due = run.law_due, run.keeper_due
             tick = law_due or keeper_due
+            t0 = clock()
             if tick or k % every["sensor"] == 0:
                 if not self.context.ok():   # (asked here, not every step: it costs 8 us)
                     break
@@ -371,29 +380,49 @@ class PhysicsNode(Node):
             elif every["clock"] and k % every["clock"] == 0:
                 self._publish_clock(ns)
             markers_due = self._markers is not None and k % every["marker"] == 0
+            t1 = clock()
+            messages_s += t1 - t0
             if tick:
                 if self.lockstep:
                     # what does not depend on the answers, done while the controllers work
                     if markers_due:
                         self._publish(TOPIC_MARKERS, self._markers.build(ns))
                         markers_due = False
+                    t2 = clock()
                     run.prepare_outputs()
+                    t3 = clock()
                     self._await_answers(executor, ns, law_due, keeper_due)
+                    t4 = clock()
+                    messages_s += t2 - t1
+                    sampling_s += t3 - t2
+                    awaiting_s += t4 - t3
                 else:
                     for _ in range(8):
                         executor.spin_once(timeout_sec=0.0)
                 self._apply_answers(ns, law_due, keeper_due)
                 run.record_tick()
-            if run.record_outputs():
+            t0 = clock()
+            sampled = run.record_outputs()
+            t1 = clock()
+            sampling_s += t1 - t0
+            if sampled:
                 self._publish_truth(ns)
             if markers_due:
                 self._publish(TOPIC_MARKERS, self._markers.build(ns))
+            t0 = clock()
+            messages_s += t0 - t1
             if self.real_time_factor > 0.0 and k % every["sensor"] == 0:
                 ahead = wall0 + sim.time_s / self.real_time_factor - time.monotonic()
                 if ahead > 0.0:
                     time.sleep(ahead)
-            if not run.step_physics():
+                t0 = clock()
+            stepped = run.step_physics()
+            steps_s += clock() - t0
+            if not stepped:
                 break
+        self.wall_s = {"loop": clock() - loop0, "physics_steps": steps_s,
+                       "awaiting_controllers": awaiting_s, "sampling": sampling_s,
+                       "messages": messages_s}
         if not self.context.ok():
             return None
         self.result = run.result()
@@ -409,7 +438,13 @@ class PhysicsNode(Node):
 
             write_capture_outputs(self.result, Path(self.output_dir), plots=self.plots)
             (Path(self.output_dir) / "published.json").write_text(json.dumps(
-                {"topics": self.published, "tick_resends": self.tick_resends}, indent=2) + "\n")
+                {"topics": self.published, "tick_resends": self.tick_resends,
+                 "wall_s": self.wall_s}, indent=2) + "\n")
+        w = self.wall_s
+        self.get_logger().info(
+            f"stepping loop {w['loop']:.2f} s wall: physics steps {w['physics_steps']:.2f} s, "
+            f"awaiting the controllers {w['awaiting_controllers']:.2f} s, sampling "
+            f"{w['sampling']:.2f} s, messages {w['messages']:.2f} s")
         v = self.result.verdicts.to_dict()
         self.get_logger().info("done: " + ", ".join(
             f"{k} {({True: 'yes', False: 'no'}).get(d.get('passed'), 'n/a')}"
