@@ -98,8 +98,9 @@ def _drive() -> list[str]:
 
 
 def _bench() -> list[str]:
-    """Free particles on a sphere and a box: a node at 100 m/s swept through a 2 cm plate, one
-    sliding and one held by friction on a tilted plate, one resting on a sphere."""
+    """Free particles on a box and a sphere: a node at 100 m/s swept through a 2 cm plate; a
+    node on the plate tilted by 0.4 rad (tan 0.42) that slides at mu 0.2 and is held at mu
+    0.6; a node sliding over a sphere."""
     from _bench import ParticleBench
     from tethered_net_sim.target_model import load_target_geometry, rpy_matrix
     plate = load_target_geometry(Path(__file__).parent / "data" / "plate.urdf")
@@ -110,7 +111,7 @@ def _bench() -> list[str]:
     digests = []
     runs = [
         (plate.shapes, np.eye(3), [[0.0, 0.0, 1.0]], [[0.0, 0.0, -100.0]], [0.0]),
-        (plate.shapes, rpy_matrix(0.0, 0.4, 0.0), [[0.0, 0.0, 0.0]] * 2, [[0.0, 0.0, 0.0]] * 2,
+        (plate.shapes, rpy_matrix(0.0, 0.4, 0.0), [[0.0, 0.0, 0.0]], [[0.0, 0.0, 0.0]],
          [0.2, 0.6]),
         (sphere, np.eye(3), [[0.0, 0.0, 0.52]], [[0.3, 0.0, 0.0]], [0.3]),
     ]
