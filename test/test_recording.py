@@ -25,7 +25,7 @@ from tethered_net_sim.bag_report import bag_report
 from tethered_net_sim.bag_schema import SEPARATOR, msg_file
 from tethered_net_sim.graph import run_graph
 from tethered_net_sim.player_node import PlayerNode
-from tethered_net_sim.replay_check import replay_check
+from tethered_net_sim.replay_check import replay_check, replay_keeper_check
 from tethered_net_sim.ros_interface import GRAPH_TOPICS, message_class, stamp_ns_of_cdr
 from tethered_net_sim.scenario import load_scenario, scenario_from_dict, scenario_to_dict
 
@@ -155,6 +155,56 @@ def test_replay_check_passes_fresh_and_fails_with_a_changed_gain(recording):
     assert changed.differences[0].time_s == pytest.approx(1.0)   # PD starts at 1 s
     text = changed.text()
     assert "DIFFERENT" in text and "kp_rad_s_per_n=-1.0" in text and "t = 1.000 s" in text
+
+
+@pytest.fixture(scope="module")
+def keeper_recording(tmp_path_factory):
+    """A 3 s gain-scheduled run with station keeping, recorded through the graph: PD from
+    0.5 s draws the chaser down by micrometres, so a 2 um trigger holds it from 1.5 s, and
+    the release lets it go at 2.5 s."""
+    tmp = tmp_path_factory.mktemp("keeper")
+    data = scenario_to_dict(load_scenario("gain_scheduled_station_keeping"))
+    data["simulation"]["duration_s"] = DURATION_S
+    law = data["control"]["gain_scheduled"]
+    law["lead_in"] = [{"start_s": 0.0, "mode": "free", "phase": "free_deployment",
+                       "closing": False}]
+    law["pd_start_s"] = 0.5
+    data["control"]["station_keeping"]["trigger_drop_m"] = 2e-6
+    data["control"]["station_keeping"]["release_s"] = 2.5
+    data["name"] = "keeper_early"
+    bag = tmp / "keeper_early.mcap"
+    run = run_graph(scenario_from_dict(data), tmp / "graph", bag_path=bag)
+    return run, bag
+
+
+def test_replay_check_of_the_station_keeping_node(keeper_recording):
+    """Its holds replayed as recorded; a trigger it never reaches differs from the recorded
+    hold at 1.5 s to the release; the law's check of the same recording passes as well."""
+    run, bag = keeper_recording
+    events = [label for _, label in run.report["events"]]
+    assert "station_keeping:on" in events and "station_keeping:off" in events
+    same = replay_keeper_check(bag)
+    assert same.passed and same.ticks == 31 and same.identical == 31, same.text()
+    assert "station keeping, 31 control ticks" in same.text()
+    never = replay_keeper_check(bag, {"trigger_drop_m": 1.0})
+    assert not never.passed and len(never.differences) == 10, never.text()
+    first = never.differences[0]
+    assert first.time_s == pytest.approx(1.5)
+    assert first.recorded.startswith("hold true") and first.replayed.startswith("hold false")
+    assert replay_check(bag).passed
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "replay-check",
+                          str(bag), "--set", "trigger_drop_m=1"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 1, out.stderr
+    assert "identical: all 31 commands" in out.stdout and "DIFFERENT: 10 of 31 holds" in out.stdout
+
+
+def test_a_keeper_parameter_for_a_recording_without_station_keeping_is_refused(recording):
+    _, bag_path, _, _ = recording
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "replay-check",
+                          str(bag_path), "--set", "trigger_drop_m=1"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 2 and "no station keeping" in out.stderr, out.stderr
 
 
 def test_report_from_the_recording_equals_the_run(recording, tmp_path):

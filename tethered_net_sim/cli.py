@@ -553,7 +553,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_replay_check(args: argparse.Namespace) -> int:
     from .bag_reader import BagError
-    from .replay_check import replay_check
+    from .replay_check import (KEEPER_PARAMETERS, has_station_keeping, replay_check,
+                               replay_keeper_check)
 
     params = {}
     for text in args.set:
@@ -565,12 +566,20 @@ def cmd_replay_check(args: argparse.Namespace) -> int:
         if not sep:
             return _bag_error(f"--set {text!r}: expected NAME=NUMBER (a parameter of the "
                               "controller node, e.g. kp_rad_s_per_n=-1.5)")
+    keeper_params = {k: v for k, v in params.items() if k in KEEPER_PARAMETERS}
+    law_params = {k: v for k, v in params.items() if k not in KEEPER_PARAMETERS}
     try:
-        report = replay_check(args.bag, params)
+        keeps = has_station_keeping(args.bag)
+        if keeper_params and not keeps:
+            return _bag_error(f"--set {', '.join(keeper_params)}: the recording has no station "
+                              "keeping to replay")
+        reports = [replay_check(args.bag, law_params)]
+        if keeps:       # the station-keeping node too, where the run had one
+            reports.append(replay_keeper_check(args.bag, keeper_params))
     except BagError as err:
         return _bag_error(err)
-    print(report.text())
-    return 0 if report.passed else 1
+    print("\n".join(report.text() for report in reports))
+    return 0 if all(report.passed for report in reports) else 1
 
 
 def cmd_play(args: argparse.Namespace) -> int:
@@ -720,10 +729,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("replay-check", help="replay a recording's measurements into its "
-                                            "controller node and compare the commands")
+                                            "controller nodes and compare their answers")
     p.add_argument("bag", help="MCAP recording")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="change a parameter of the controller node, e.g. kp_rad_s_per_n=-1")
+                   help="change a parameter of a controller node, e.g. kp_rad_s_per_n=-1 "
+                        "(the law's) or trigger_drop_m=0.5 (station keeping's)")
     p.set_defaults(func=cmd_replay_check)
 
     p = sub.add_parser("play", help="play a recording back onto its topics, with /clock")

@@ -1,12 +1,14 @@
-"""Replay as a regression check: a recording's measurements into a winch-law node, its
-commands compared with the recorded ones.
+"""Replay as a regression check: a recording's measurements into its controller nodes, their
+answers compared with the recorded ones.
 
-The node runs in this process on a domain id of its own, configured from the scenario stored
+Each node runs in this process on a domain id of its own, configured from the scenario stored
 in the recording (and any parameter changes given). For every control tick of the recording
-its four measurement messages are published as recorded (the CDR bytes) and the node's
-command for that stamp is awaited. The same law with the same parameters gives identical
-commands; any change gives a report of where and by how much they differ. This is an
-open-loop check: the measurements are those of the recorded run, whatever the new commands.
+the node's measurement messages are published as recorded (the CDR bytes) and its answer for
+that stamp is awaited: the winch law's command, or the station-keeping node's hold (this
+process stands in for the physics node's switch service and grants every switch). The same
+law with the same parameters gives identical answers; any change gives a report of where and
+by how much they differ. This is an open-loop check: the measurements are those of the
+recorded run, whatever the new answers.
 """
 
 from __future__ import annotations
@@ -19,10 +21,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .bag_reader import BagError, open_bag, recorded_scenario
-from .ros_interface import (MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_WINCH_COMMAND, CommandError,
-                            message_class, parse_command, stamp_ns_of_cdr)
+from .ros_interface import (KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_KEEPER_STATUS,
+                            TOPIC_WINCH_COMMAND, CommandError, message_class, parse_command,
+                            stamp_ns_of_cdr, status_values)
 
 ANSWER_TIMEOUT_S = 5.0
+# the station-keeping node's parameters (the rest of a replay's parameters are the law's)
+KEEPER_PARAMETERS = ("trigger_drop_m", "release_s")
 
 
 @dataclass
@@ -36,7 +41,7 @@ class Difference:
 @dataclass
 class ReplayReport:
     bag: Path
-    law: str
+    law: str                  # the law's name, or "station keeping"
     parameters: dict
     ticks: int
     identical: int
@@ -48,21 +53,24 @@ class ReplayReport:
         return not self.differences and not self.missing and self.ticks > 0
 
     def text(self) -> str:
-        head = (f"{self.bag}: {self.law} law, {self.ticks} control ticks replayed"
-                + (f" with {', '.join(f'{k}={v}' for k, v in self.parameters.items())}"
-                   if self.parameters else ""))
+        keeper = self.law == "station keeping"
+        answers = "holds" if keeper else "commands"
+        head = (f"{self.bag}: {self.law}{'' if keeper else ' law'}, {self.ticks} control ticks "
+                "replayed" + (f" with {', '.join(f'{k}={v}' for k, v in self.parameters.items())}"
+                              if self.parameters else ""))
         if self.passed:
-            return head + f"\n  identical: all {self.ticks} commands equal the recorded ones"
-        lines = [head, f"  DIFFERENT: {len(self.differences)} of {self.ticks} commands differ, "
+            return head + f"\n  identical: all {self.ticks} {answers} equal the recorded ones"
+        lines = [head, f"  DIFFERENT: {len(self.differences)} of {self.ticks} {answers} differ, "
                        f"{len(self.missing)} unanswered"]
         if self.differences:
             first = self.differences[0]
-            worst = max(self.differences, key=lambda d: abs(d.rate_difference_rad_s)
-                        if math.isfinite(d.rate_difference_rad_s) else math.inf)
             lines.append(f"  first at t = {first.time_s:.3f} s: recorded {first.recorded}, "
                          f"replayed {first.replayed}")
-            lines.append(f"  largest rate difference {worst.rate_difference_rad_s:+.6g} rad/s "
-                         f"at t = {worst.time_s:.3f} s")
+            rated = [d for d in self.differences if math.isfinite(d.rate_difference_rad_s)]
+            if rated:
+                worst = max(rated, key=lambda d: abs(d.rate_difference_rad_s))
+                lines.append(f"  largest rate difference {worst.rate_difference_rad_s:+.6g} "
+                             f"rad/s at t = {worst.time_s:.3f} s")
         if self.missing:
             lines.append(f"  no answer at t = {self.missing[0]:.3f} s (and "
                          f"{len(self.missing) - 1} more)")
@@ -75,37 +83,31 @@ def _describe(parsed) -> str:
     return parsed.mode + (f" {parsed.rate_rad_s!r} rad/s" if parsed.mode == "velocity" else "")
 
 
-def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = None
-                 ) -> ReplayReport:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-    from rclpy.serialization import deserialize_message
-    from sensor_msgs.msg import JointState
-
-    from .graph import LAW_MODULES, DomainLease
-
-    bag = open_bag(bag_path)
-    scenario, meta = recorded_scenario(bag)
-    law = scenario.control.law if scenario.control else None
-    if law not in LAW_MODULES:
-        raise BagError(f"{bag.path}: the recorded scenario has no winch law")
-    missing_topics = [t for t in (*MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND) if t not in bag.topics]
-    if missing_topics:
-        raise BagError(f"{bag.path}: does not record {', '.join(missing_topics)}")
-
+def _recorded_ticks(bag, feed_topics, answer_topic):
+    """(ticks, bundles, recorded answers): the stamps that have a recorded answer and every
+    part of their measurement bundle."""
     bundles: dict[int, dict[str, bytes]] = {}
     recorded: dict[int, bytes] = {}
-    for m in bag.messages(set(MEASUREMENT_TOPICS) | {TOPIC_WINCH_COMMAND}):
+    for m in bag.messages(set(feed_topics) | {answer_topic}):
         ns = stamp_ns_of_cdr(m.data)
-        if m.topic == TOPIC_WINCH_COMMAND:
+        if m.topic == answer_topic:
             recorded.setdefault(ns, m.data)          # a re-sent answer is the same answer
         else:
             bundles.setdefault(ns, {}).setdefault(m.topic, m.data)
-    ticks = sorted(ns for ns in recorded if len(bundles.get(ns, {})) == len(MEASUREMENT_TOPICS))
+    ticks = sorted(ns for ns in recorded if len(bundles.get(ns, {})) == len(feed_topics))
+    return ticks, bundles, recorded
 
-    node_class = importlib.import_module(LAW_MODULES[law]).NODE_CLASS
-    parameters = dict(parameters or {})
+
+def _replay(bag, meta, node_class, what, parameters, feed_topics, answer_topic, answer_class,
+            ticks, bundles, setup=None) -> dict[int, bytes]:
+    """Run ``node_class`` from the recorded scenario, feed it each tick's bundle as recorded and
+    collect its answers (CDR bytes by stamp). ``setup(node, feeder)`` runs before feeding."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from .graph import DomainLease
+
     with tempfile.TemporaryDirectory() as tmp:
         scenario_file = Path(tmp) / "scenario.yaml"
         scenario_file.write_text(meta["scenario_yaml"])
@@ -118,46 +120,131 @@ def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = Non
             try:
                 node = node_class(context=context, parameter_overrides=overrides)
             except Exception as err:
-                raise BagError(f"cannot start the {law} node: {err}") from None
+                raise BagError(f"cannot start the {what} node: {err}") from None
             feeder = rclpy.create_node("replay_feeder", context=context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(node)
             executor.add_node(feeder)
             pubs = {t: feeder.create_publisher(message_class(k), t, QOS_RELIABLE)
-                    for t, k in ((t, bag.topics[t]) for t in MEASUREMENT_TOPICS)}
+                    for t, k in ((t, bag.topics[t]) for t in feed_topics)}
             answers: dict[int, bytes] = {}
-            feeder.create_subscription(JointState, TOPIC_WINCH_COMMAND,
+            feeder.create_subscription(answer_class, answer_topic,
                                        lambda d: answers.setdefault(stamp_ns_of_cdr(d), d),
                                        QOS_RELIABLE, raw=True)
+            if setup is not None:
+                setup(node, feeder)
             end = time.monotonic() + ANSWER_TIMEOUT_S
             while time.monotonic() < end and not all(p.get_subscription_count() for p in
                                                      pubs.values()):
                 executor.spin_once(timeout_sec=0.02)
-            report = ReplayReport(Path(bag_path), law, parameters, len(ticks), 0)
             for ns in ticks:
-                for topic in MEASUREMENT_TOPICS:
+                for topic in feed_topics:
                     pubs[topic].publish(bundles[ns][topic])
                 end = time.monotonic() + ANSWER_TIMEOUT_S
                 while ns not in answers and time.monotonic() < end:
                     executor.spin_once(timeout_sec=0.05)
-                if ns not in answers:
-                    report.missing.append(ns / 1e9)
-                    continue
-                a, b = (_parse(recorded[ns], deserialize_message, JointState),
-                        _parse(answers[ns], deserialize_message, JointState))
-                if _same(a, b):
-                    report.identical += 1
-                else:
-                    ra = getattr(a, "rate_rad_s", math.nan)
-                    rb = getattr(b, "rate_rad_s", math.nan)
-                    report.differences.append(Difference(ns / 1e9, _describe(a), _describe(b),
-                                                         rb - ra))
             executor.shutdown()
             node.destroy_node()
             feeder.destroy_node()
         finally:
             rclpy.shutdown(context=context)
             lease.release()
+    return answers
+
+
+def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = None
+                 ) -> ReplayReport:
+    """The winch-law node against the recorded commands."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from .graph import LAW_MODULES
+
+    bag = open_bag(bag_path)
+    scenario, meta = recorded_scenario(bag)
+    law = scenario.control.law if scenario.control else None
+    if law not in LAW_MODULES:
+        raise BagError(f"{bag.path}: the recorded scenario has no winch law")
+    missing_topics = [t for t in (*MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND) if t not in bag.topics]
+    if missing_topics:
+        raise BagError(f"{bag.path}: does not record {', '.join(missing_topics)}")
+    ticks, bundles, recorded = _recorded_ticks(bag, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND)
+    parameters = dict(parameters or {})
+    answers = _replay(bag, meta, importlib.import_module(LAW_MODULES[law]).NODE_CLASS, law,
+                      parameters, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND, JointState, ticks,
+                      bundles)
+    report = ReplayReport(Path(bag_path), law, parameters, len(ticks), 0)
+    for ns in ticks:
+        if ns not in answers:
+            report.missing.append(ns / 1e9)
+            continue
+        a, b = (_parse(recorded[ns], deserialize_message, JointState),
+                _parse(answers[ns], deserialize_message, JointState))
+        if _same(a, b):
+            report.identical += 1
+        else:
+            ra = getattr(a, "rate_rad_s", math.nan)
+            rb = getattr(b, "rate_rad_s", math.nan)
+            report.differences.append(Difference(ns / 1e9, _describe(a), _describe(b), rb - ra))
+    return report
+
+
+def has_station_keeping(bag_path: str | Path) -> bool:
+    """Whether the recording's scenario keeps station and its keeper answers were recorded."""
+    bag = open_bag(bag_path)
+    scenario, _ = recorded_scenario(bag)
+    return (scenario.control is not None and scenario.control.station_keeping is not None
+            and TOPIC_KEEPER_STATUS in bag.topics)
+
+
+def replay_keeper_check(bag_path: str | Path, parameters: dict[str, float] | None = None
+                        ) -> ReplayReport:
+    """The station-keeping node against the recorded holds (its wanted and granted hold at
+    each of its ticks)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+    from std_srvs.srv import SetBool
+
+    from .graph import KEEPER_MODULE
+    from .ros_interface import SERVICE_STATION_KEEPING
+
+    bag = open_bag(bag_path)
+    scenario, meta = recorded_scenario(bag)
+    if scenario.control is None or scenario.control.station_keeping is None:
+        raise BagError(f"{bag.path}: the recorded scenario has no station keeping")
+    missing_topics = [t for t in (*KEEPER_TOPICS, TOPIC_KEEPER_STATUS) if t not in bag.topics]
+    if missing_topics:
+        raise BagError(f"{bag.path}: does not record {', '.join(missing_topics)}")
+    ticks, bundles, recorded = _recorded_ticks(bag, KEEPER_TOPICS, TOPIC_KEEPER_STATUS)
+
+    def grant(request, response):
+        response.success = True
+        response.message = "replay: granted"
+        return response
+
+    def setup(node, feeder):
+        feeder.create_service(SetBool, SERVICE_STATION_KEEPING, grant)
+        node.start_listening()
+
+    parameters = dict(parameters or {})
+    answers = _replay(bag, meta, importlib.import_module(KEEPER_MODULE).NODE_CLASS,
+                      "station-keeping", parameters, KEEPER_TOPICS, TOPIC_KEEPER_STATUS,
+                      DiagnosticArray, ticks, bundles, setup)
+    report = ReplayReport(Path(bag_path), "station keeping", parameters, len(ticks), 0)
+
+    def hold(data: bytes) -> str:
+        values = status_values(deserialize_message(data, DiagnosticArray))
+        return f"hold {values.get('hold')} (wanted {values.get('wanted')})"
+
+    for ns in ticks:
+        if ns not in answers:
+            report.missing.append(ns / 1e9)
+            continue
+        a, b = hold(recorded[ns]), hold(answers[ns])
+        if a == b:
+            report.identical += 1
+        else:
+            report.differences.append(Difference(ns / 1e9, a, b, math.nan))
     return report
 
 
@@ -175,4 +262,5 @@ def _same(a, b) -> bool:
     return (a.mode, a.rate_rad_s) == (b.mode, b.rate_rad_s)
 
 
-__all__ = ["ReplayReport", "Difference", "replay_check"]
+__all__ = ["ReplayReport", "Difference", "replay_check", "replay_keeper_check",
+           "has_station_keeping", "KEEPER_PARAMETERS"]

@@ -129,6 +129,9 @@ class StationKeepingNode(MeasurementNode):
         self._hold_sent = False
 
 
+NODE_CLASS = StationKeepingNode    # what tools that start the node in-process take
+
+
 def main(args=None) -> int:
     def body(node: StationKeepingNode) -> None:
         node.wait_for_physics()
