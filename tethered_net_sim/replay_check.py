@@ -41,7 +41,8 @@ class Difference:
 @dataclass
 class ReplayReport:
     bag: Path
-    law: str                  # the law's name, or "station keeping"
+    node: str                 # what was replayed: "pd law", "station keeping"
+    answers: str              # what it answers with: "commands", "holds"
     parameters: dict
     ticks: int
     identical: int
@@ -53,15 +54,13 @@ class ReplayReport:
         return not self.differences and not self.missing and self.ticks > 0
 
     def text(self) -> str:
-        keeper = self.law == "station keeping"
-        answers = "holds" if keeper else "commands"
-        head = (f"{self.bag}: {self.law}{'' if keeper else ' law'}, {self.ticks} control ticks "
-                "replayed" + (f" with {', '.join(f'{k}={v}' for k, v in self.parameters.items())}"
-                              if self.parameters else ""))
+        head = (f"{self.bag}: {self.node}, {self.ticks} control ticks replayed"
+                + (f" with {', '.join(f'{k}={v}' for k, v in self.parameters.items())}"
+                   if self.parameters else ""))
         if self.passed:
-            return head + f"\n  identical: all {self.ticks} {answers} equal the recorded ones"
-        lines = [head, f"  DIFFERENT: {len(self.differences)} of {self.ticks} {answers} differ, "
-                       f"{len(self.missing)} unanswered"]
+            return head + f"\n  identical: all {self.ticks} {self.answers} equal the recorded ones"
+        lines = [head, f"  DIFFERENT: {len(self.differences)} of {self.ticks} {self.answers} "
+                       f"differ, {len(self.missing)} unanswered"]
         if self.differences:
             first = self.differences[0]
             lines.append(f"  first at t = {first.time_s:.3f} s: recorded {first.recorded}, "
@@ -173,7 +172,7 @@ def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = Non
     answers = _replay(bag, meta, importlib.import_module(LAW_MODULES[law]).NODE_CLASS, law,
                       parameters, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND, JointState, ticks,
                       bundles)
-    report = ReplayReport(Path(bag_path), law, parameters, len(ticks), 0)
+    report = ReplayReport(Path(bag_path), f"{law} law", "commands", parameters, len(ticks), 0)
     for ns in ticks:
         if ns not in answers:
             report.missing.append(ns / 1e9)
@@ -230,7 +229,8 @@ def replay_keeper_check(bag_path: str | Path, parameters: dict[str, float] | Non
     answers = _replay(bag, meta, importlib.import_module(KEEPER_MODULE).NODE_CLASS,
                       "station-keeping", parameters, KEEPER_TOPICS, TOPIC_KEEPER_STATUS,
                       DiagnosticArray, ticks, bundles, setup)
-    report = ReplayReport(Path(bag_path), "station keeping", parameters, len(ticks), 0)
+    report = ReplayReport(Path(bag_path), "station keeping", "holds", parameters, len(ticks),
+                          0)
 
     def hold(data: bytes) -> str:
         values = status_values(deserialize_message(data, DiagnosticArray))
