@@ -554,14 +554,66 @@ def test_station_keeping_ends_in_closure_and_containment(station_keeping_run):
     assert v.containment.passed
 
 
-def test_without_station_keeping_the_chaser_is_drawn_towards_the_target():
+@pytest.fixture(scope="module")
+def gain_scheduled_run():
+    return run_capture(load_scenario("gain_scheduled"))
+
+
+def test_without_station_keeping_the_chaser_is_drawn_towards_the_target(gain_scheduled_run):
     """Thesis 4.3.2: without station keeping the gain-scheduled law's tension draws the free
     chaser towards the target, by 7.74 m over 120 s in the thesis (ours: -7.40 m as shipped,
     -4.1 to -11.7 m over five launches 1e-9 apart). The claim tested is the direction and the
     order of magnitude, which every launch shows: more than 2 m and less than 20 m towards the
     target (the drift is not robust to the launch; docs/capture.md, convergence)."""
-    r = run_capture(load_scenario("gain_scheduled"))
-    assert -20.0 < r.figures()["chaser_dz_m"] < -2.0
+    assert -20.0 < gain_scheduled_run.figures()["chaser_dz_m"] < -2.0
+
+
+def test_the_torque_peak_figures_are_what_the_thesis_reads_off_it(gain_scheduled_run,
+                                                                  station_keeping_run):
+    """Section 4.3.2 turns the torque peak into the tethers' total tension by Eq. 4.3,
+    tau / (r_w + r_t), and that into the chaser's acceleration, T / m_ch. The figures are
+    those readings at the peak's sample. The tethers are the free chaser's only force and
+    pull along themselves, so |a_z| m_ch is at most T (1 % for the drum's inertia and for
+    tension that varies within the sample's step) and, with the main segments within 18 deg
+    of the chaser-target line, at least cos 18 deg = 0.95 of it (shipped: 0.992; five
+    launches 0.992-1.000). A held chaser is not accelerated at all."""
+    r = gain_scheduled_run
+    f = r.figures()
+    s = r.series
+    k = int(np.argmax(np.abs(s["winch_torque_n_m"])))
+    lever_m = r.scenario.winch.radius_m + r.scenario.tether.radius_m
+    assert f["winch_torque_peak_time_s"] == s["time_s"][k]
+    assert f["drum_tension_at_torque_peak_n"] == abs(s["winch_torque_n_m"][k]) / lever_m
+    assert f["chaser_az_at_torque_peak_m_s2"] == s["chaser_az_m_s2"][k] < 0.0   # towards it
+    pull_n = -f["chaser_az_at_torque_peak_m_s2"] * r.scenario.chaser.mass_kg
+    assert 0.95 < pull_n / f["drum_tension_at_torque_peak_n"] <= 1.01
+    held = station_keeping_run.figures()
+    assert held["winch_torque_peak_time_s"] > held["station_keeping_on_s"]
+    assert abs(held["chaser_az_at_torque_peak_m_s2"]) < 1e-9
+
+
+def test_the_gain_stage_figures_are_its_events_and_what_follows_the_last(station_keeping_run):
+    """`gain_stage_<k>_s` is when the law's stage first became k (its events), and the
+    final-stage figures read the series from the last rule's firing (the thesis' T_ref drop)
+    to the end: L_t then, and the medians of the winch rate and the chaser's vertical speed
+    (zero: the chaser is held by then). `station_keeping_on_s` is the hold's event. A law
+    without a schedule has none of them."""
+    import dataclasses
+
+    r = station_keeping_run
+    f = r.figures()
+    stages = {label: t for t, label in reversed(r.events) if label.startswith("gain_stage:")}
+    assert [f[f"gain_stage_{k}_s"] for k in range(3)] == [stages[f"gain_stage:{k}"]
+                                                          for k in range(3)]
+    assert f["station_keeping_on_s"] == next(t for t, label in r.events
+                                             if label == "station_keeping:on")
+    s = r.series
+    after = s["time_s"] >= f["gain_stage_2_s"] - 1e-9
+    assert f["final_stage_tether_length_start_m"] == s["tether_length_max_m"][after][0] < 33.0
+    assert f["final_stage_winch_rate_median_rad_s"] == np.median(s["winch_rate_rad_s"][after])
+    assert f["final_stage_chaser_vz_median_m_s"] == pytest.approx(0.0, abs=1e-9)
+    pd_only = dataclasses.replace(r, scenario=load_scenario("pd")).figures()
+    assert "gain_stage_0_s" not in pd_only and "final_stage_tether_length_start_m" not in pd_only
 
 
 def test_a_ring_reeled_up_to_the_drum_is_an_event_and_a_figure():

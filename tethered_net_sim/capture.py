@@ -88,6 +88,7 @@ class CaptureResult:
         area = s["mouth_area_ratio"]
         closing = s["closing"] > 0.5
         k_close = int(np.argmax(closing)) if closing.any() else None   # closure phase starts
+        k_torque = int(np.argmax(np.abs(s["winch_torque_n_m"])))
         return {
             "first_contact_s": self.first_contact_time_s,
             # how open the net meets the target (the thesis chose d_target for about 0.6,
@@ -101,7 +102,13 @@ class CaptureResult:
             "spool_rate_max_out_m_s": float(max(rate.max(), 0.0)),
             "spool_rate_max_in_m_s": float(max(-rate.min(), 0.0)),
             "winch_torque_peak_n_m": float(np.abs(s["winch_torque_n_m"]).max()),
-            "winch_torque_peak_time_s": float(t[int(np.argmax(np.abs(s["winch_torque_n_m"])))]),
+            "winch_torque_peak_time_s": float(t[k_torque]),
+            # what the thesis reads off its torque peak (section 4.3.2): the tethers' total
+            # tension at the drum by Eq. 4.3, tau / (r_w + r_t), and the chaser's pull then
+            "drum_tension_at_torque_peak_n": float(
+                abs(s["winch_torque_n_m"][k_torque])
+                / (self.scenario.winch.radius_m + self.scenario.tether.radius_m)),
+            "chaser_az_at_torque_peak_m_s2": float(s["chaser_az_m_s2"][k_torque]),
             "tether_tension_peak_n": float(s["tether_max_tension_n"].max()),
             # how far the solver let the tether exceed its elastic length (docs/capture.md:
             # convergence): a few 1e-5 is the tether; percent is the numerics
@@ -139,7 +146,37 @@ class CaptureResult:
             "net_kinetic_energy_closure_start_j": _net_kinetic_j(s, k_close),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
+            "station_keeping_on_s": next(
+                (time_s for time_s, what in self.events if what == "station_keeping:on"), None),
+            **self._stage_figures(),
         }
+
+    def _stage_figures(self) -> dict[str, float | None]:
+        """For a gain-scheduled law: when its stage (the last rule, in list order, that has
+        fired) first became k (`gain_stage_<k>_s`, None if never), and how the run went on
+        once the last rule had fired (the thesis' T_ref drop), to the end: L_t then, and the
+        medians of the winch rate and of the chaser's vertical speed (section 4.3.2 reads
+        both off Fig 4.6). Empty for the other laws."""
+        control = self.scenario.control
+        if control is None or control.law != "gain_scheduled":
+            return {}
+        n = len(control.law_config.schedule)
+        out: dict[str, float | None] = {
+            f"gain_stage_{k}_s": next((time_s for time_s, what in self.events
+                                       if what == f"gain_stage:{k}"), None)
+            for k in range(n)}
+        last = out.get(f"gain_stage_{n - 1}_s")
+        s = self.series
+        after = (np.flatnonzero(s["time_s"] >= last - 1e-9) if last is not None
+                 else np.empty(0, dtype=int))
+        some = after.size > 0
+        out["final_stage_tether_length_start_m"] = (
+            float(s["tether_length_max_m"][after[0]]) if some else None)
+        out["final_stage_winch_rate_median_rad_s"] = (
+            float(np.median(s["winch_rate_rad_s"][after])) if some else None)
+        out["final_stage_chaser_vz_median_m_s"] = (
+            float(np.median(s["chaser_vz_m_s"][after])) if some else None)
+        return out
 
 
 def tether_stability_warning(scenario: Scenario) -> str | None:
