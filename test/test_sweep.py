@@ -287,3 +287,20 @@ def test_small_grid_values_are_shown_unrounded():
     labels, legend = sweep.sweep_value_labels(points)
     assert [row["drag"] for row in labels] == ["0.0", "0.0001", "0.0003", "0.001", "-"]
     assert legend == []
+
+
+def test_an_ensemble_table_says_when_a_figure_is_over_fewer_runs():
+    """A figure that only some members have (an event that did not happen in the others,
+    such as a gain stage that never became the law's stage) is summarised over those it is
+    defined in; the printed table says over how many, where the JSON has `members`. A
+    figure every run has says nothing more."""
+    report = {"scenario": "s", "members": 5, "spread": 1e-9,
+              "stopped": [{"launch_change": 2e-9, "reason": "pool"}],
+              "verdicts": {}, "figures": {
+                  "everywhere": {"median": 1.0, "min": 0.5, "max": 2.0, "members": 4},
+                  "sometimes": {"median": 50.3, "min": 50.3, "max": 56.1, "members": 3},
+                  "never": None}}
+    lines = {line.split()[0]: line for line in cli.format_ensemble(report).splitlines()[2:]}
+    assert "(in" not in lines["everywhere"]
+    assert lines["sometimes"].rstrip().endswith("(in 3 of 4)")
+    assert lines["never"].split() == ["never", "-"]

@@ -327,12 +327,15 @@ def format_ensemble(report: dict) -> str:
                      + (f", undecided {counts['undecided']}" if counts["undecided"] else ""))
     width = max([28, *(len(key) for key in report["figures"])])
     lines.append(f"  {'key figures:':<{width + 2}} {'median':>10} {'min':>10} {'max':>10}")
+    ran = report["members"] - len(report["stopped"])
     for key, stats in report["figures"].items():
         if stats is None:
             lines.append(f"    {key:<{width}} {'-':>10}")
             continue
+        # a figure some runs do not have (an event that did not happen in them) says so
+        over = f"  (in {stats['members']} of {ran})" if stats["members"] < ran else ""
         lines.append(f"    {key:<{width}} {_fmt(stats['median']):>10} {_fmt(stats['min']):>10} "
-                     f"{_fmt(stats['max']):>10}")
+                     f"{_fmt(stats['max']):>10}{over}")
     return "\n".join(lines)
 
 
