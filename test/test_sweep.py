@@ -304,3 +304,26 @@ def test_an_ensemble_table_says_when_a_figure_is_over_fewer_runs():
     assert "(in" not in lines["everywhere"]
     assert lines["sometimes"].rstrip().endswith("(in 3 of 4)")
     assert lines["never"].split() == ["never", "-"]
+
+
+def test_the_ensembles_of_all_are_tabulated_side_by_side():
+    """`tnet capture all --ensemble N` ends with one row per scenario, as `tnet sweep`
+    tabulates its points: each verdict's yes count over the runs that decided it, and each
+    figure's median (min to max), with the stopped runs counted on the row."""
+    def report(name, closure, dz, stopped=()):
+        return {"scenario": name, "members": 3, "spread": 1e-9, "stopped": list(stopped),
+                "verdicts": {"closure": closure},
+                "figures": {"chaser_dz_m": dz, "energy_created_j": None}}
+
+    text = cli.format_ensemble_comparison(
+        [report("pd", {"passed": 0, "failed": 3, "undecided": 0},
+                {"median": -1.0, "min": -2.0, "max": -0.5, "members": 3}),
+         report("gain_scheduled", {"passed": 1, "failed": 1, "undecided": 0},
+                {"median": -7.84, "min": -7.84, "max": -7.84, "members": 2},
+                stopped=[{"launch_change": 1e-9, "reason": "pool"}])],
+        ("chaser_dz_m", "energy_created_j"))
+    lines = text.splitlines()
+    assert lines[0] == "side by side (3 launches each):"
+    assert lines[1].split() == ["scenario", "closure", "yes", "chaser_dz_m", "energy_created_j"]
+    assert lines[2].split() == ["pd", "0/3", "-1.000", "(-2.000", "to", "-0.500)", "-"]
+    assert lines[3].split() == ["gain_scheduled", "1/2", "-7.840", "-", "[1", "stopped]"]

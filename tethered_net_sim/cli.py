@@ -312,7 +312,29 @@ def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
             print(f"  members in {run_dir}/ensemble.json")
     if args.json:
         print(json.dumps(summary, indent=2))
+    elif len(summary) > 1:
+        print(format_ensemble_comparison(
+            list(summary.values()),
+            CAPTURE_SWEEP_FIGURES if kind == "capture" else DEPLOYMENT_SWEEP_FIGURES))
     return 0
+
+
+def format_ensemble_comparison(reports: list[dict], figures: tuple[str, ...]) -> str:
+    """The ensembles of `all` side by side, one row per scenario: each verdict's yes count
+    and the figures' median (min to max), as `tnet sweep` tabulates its points, so the
+    control laws compare by their spreads, not by one launch each."""
+    verdicts = next((list(r["verdicts"]) for r in reports if r["verdicts"]), [])
+    head = ["scenario", *(f"{v} yes" for v in verdicts), *figures]
+    rows = []
+    for r in reports:
+        row = [r["scenario"], *(_verdict_cell(r["verdicts"][v]) if v in r["verdicts"] else "-"
+                                for v in verdicts),
+               *(_cell(r["figures"].get(f)) for f in figures)]
+        if r["stopped"]:
+            row[-1] += f"  [{len(r['stopped'])} stopped]"
+        rows.append(row)
+    return "\n".join([f"side by side ({reports[0]['members']} launches each):",
+                      *_columns(head, rows, indent="  ", left_first=True)])
 
 
 def format_ensemble(report: dict) -> str:
