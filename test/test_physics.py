@@ -537,6 +537,49 @@ def test_linear_momentum_of_the_isolated_system_is_conserved(winch):
     assert np.abs(p1 - p0).max() < 1e-8
 
 
+def _spun_reel_in_drift(name: str, substeps: int) -> tuple[float, float, float]:
+    """|L(0)|, |L(1.5 s) - L(0)| of the whole system and the change of the chaser's own
+    angular momentum, about the world origin, for a net set spinning at 0.2 rad/s about z
+    (its centre's vertical) 6 s into its deployment and then reeled in at 40 rad/s."""
+    sim = _sim(name, simulation__duration_s=10.0, simulation__substeps=substeps)
+    with sim:
+        sim.run(6.0)
+        used = int(sim.pool_n[1])
+        live = sim.w[:used] > 0
+        x, v = sim.x[:used], sim.v[:used]
+        v[live] += np.cross([0.0, 0.0, 0.2], x[live] - x[live].mean(axis=0))
+        total0, chaser0 = sim.angular_momentum_n_m_s(), sim.rigid.angular_momentum_n_m_s()
+        sim.set_winch_command("velocity", 40.0)
+        sim.run(1.5)
+        total1, chaser1 = sim.angular_momentum_n_m_s(), sim.rigid.angular_momentum_n_m_s()
+    return (float(np.linalg.norm(total0)), float(np.linalg.norm(total1 - total0)),
+            float(np.linalg.norm(chaser1 - chaser0)))
+
+
+@pytest.mark.parametrize("name", ["center", "double"])
+def test_angular_momentum_of_the_isolated_system_is_conserved_to_first_order(name):
+    """Nothing outside acts on net, tethers, chaser and drum, so their angular momentum is
+    constant. The threads, tether spans and rings act along lines through the particles they
+    join, and the chaser takes the tethers' impulse where they leave the drum, so none of
+    them makes any; what remains is the first-order method's own error, which falls as the
+    step: a spinning net (about 58-70 N m s) reeled in for 1.5 s keeps it within 1e-4 of
+    itself at 1 substep (measured 2.1e-5 in both) and 4 substeps take the drift to under a
+    third (measured a quarter, 1/4 being first order). In `center` the reel-in's snap takes
+    the chaser's own angular momentum through 0.2-0.6 N m s: that exchange is in balance.
+    A tether impulse put on the chaser at its centre of mass instead would leave it out and
+    not fall with the substeps, which do not change the rigid step. The reel's spin,
+    I_w omega_w = 1.25e-4 x 40 = 0.005 N m s, is left out of the sum and of the chaser alike
+    (the chaser takes the drum's tension where it leaves the drum, as a drum fixed to it
+    would pass it on)."""
+    size, drift_1, chaser_1 = _spun_reel_in_drift(name, 1)
+    _, drift_4, _ = _spun_reel_in_drift(name, 4)
+    assert size > 50.0
+    assert drift_1 < 1e-4 * size
+    assert drift_4 < drift_1 / 3.0
+    if name == "center":
+        assert chaser_1 > 0.1            # the coupling to the chaser is exercised
+
+
 def test_locked_winch_keeps_the_tether_length_up_to_elastic_stretch():
     sim = _sim("center", winch__mode="locked", simulation__duration_s=8.0)
     ea = sim.cable[K.C_EA]

@@ -237,6 +237,29 @@ class RigidWorld:
         link_mass = pb.getDynamicsInfo(self.body, self.winch_joint, physicsClientId=c)[0]
         return base_mass * np.array(self._lin) + link_mass * np.array(link[6])
 
+    def angular_momentum_n_m_s(self) -> np.ndarray:
+        """World-frame angular momentum about the world origin of chaser, drum and target,
+        each part's orbital r x m v about its centre of mass plus its spin. The drum's spin
+        is PyBullet's (its hinge is not driven from the reel coordinate): the reel's own,
+        I_w omega_w, lives in the tether solve and is not in this sum."""
+        c = self._client
+        out = np.zeros(3)
+        mass, _, inertia, _, inertial_orn = pb.getDynamicsInfo(self.body, -1,
+                                                               physicsClientId=c)[:5]
+        _, frame = pb.multiplyTransforms((0.0, 0.0, 0.0), self._orn, (0.0, 0.0, 0.0),
+                                         inertial_orn)
+        out += _body_angular_momentum(mass, inertia, frame, self._pos, self._lin, self._ang)
+        link = pb.getLinkState(self.body, self.winch_joint, computeLinkVelocity=1,
+                               physicsClientId=c)
+        mass, _, inertia = pb.getDynamicsInfo(self.body, self.winch_joint,
+                                              physicsClientId=c)[:3]
+        out += _body_angular_momentum(mass, inertia, link[1], link[0], link[6], link[7])
+        if self.target is not None:
+            mass = pb.getDynamicsInfo(self.target, -1, physicsClientId=c)[0]
+            st = self.target_state
+            out += mass * np.cross(st[0:3], st[3:6]) + self.target_angular_momentum_n_m_s()
+        return out
+
     def set_station_keeping(self, enabled: bool) -> None:
         """Fix the chaser where it is (the thesis' emulated thruster control), or release it."""
         c = self._client
@@ -275,3 +298,12 @@ def _quat_from_matrix(m: np.ndarray) -> tuple[float, float, float, float]:
         return ((m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s)
     s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2.0
     return ((m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s)
+
+
+def _body_angular_momentum(mass_kg, inertia_diag_kg_m2, frame_xyzw, position_m, velocity_m_s,
+                           angular_velocity_rad_s) -> np.ndarray:
+    """r x m v + R I R^T omega of a rigid body whose principal inertia frame is
+    ``frame_xyzw`` (world) at its centre of mass ``position_m``."""
+    rot = np.array(pb.getMatrixFromQuaternion(frame_xyzw)).reshape(3, 3)
+    return (mass_kg * np.cross(position_m, velocity_m_s)
+            + rot @ (np.asarray(inertia_diag_kg_m2) * (rot.T @ np.asarray(angular_velocity_rad_s))))

@@ -535,6 +535,16 @@ class Simulation:
         m[live] = 1.0 / self.w[live]
         return (m[:, None] * self.v).sum(axis=0) + self.rigid.linear_momentum_n_s()
 
+    def angular_momentum_n_m_s(self) -> np.ndarray:
+        """Total angular momentum about the world origin of net, tethers, chaser, drum and
+        target (`RigidWorld.angular_momentum_n_m_s`: without the reel's own spin)."""
+        used = int(self.pool_n[1])          # slots beyond it have never held a particle
+        w = self.w[:used]
+        live = w > 0
+        m = 1.0 / w[live]
+        orbital = (m[:, None] * np.cross(self.x[:used][live], self.v[:used][live])).sum(axis=0)
+        return orbital + self.rigid.angular_momentum_n_m_s()
+
     def energy_j(self) -> dict[str, float]:
         """Mechanical energy by part: where the corner masses' launch energy goes (README,
         deployment). Kinetic energy of the corner masses, the net proper, the tether sections
