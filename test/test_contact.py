@@ -233,6 +233,7 @@ def test_target_momentum_change_equals_the_impulse_the_net_gave_it():
         m_t = rigid.target_geometry.mass_kg
         p0 = sim.linear_momentum_n_s() + m_t * rigid.target_velocity_m_s
         h0 = rigid.target_angular_momentum_n_m_s()
+        total0 = sim.angular_momentum_n_m_s()
         sim.run(7.0)
         assert sim.first_contact_time_s is not None
         impulse = sim.target_impulse_total_n_s
@@ -247,6 +248,13 @@ def test_target_momentum_change_equals_the_impulse_the_net_gave_it():
         ang = sim.target_angular_impulse_total_n_m_s
         assert np.linalg.norm(ang) > 1e-3
         assert np.abs(dh - ang).max() < 1e-6 * max(1.0, np.linalg.norm(ang)) + 1e-9
+        # and that angular impulse is what the net lost: the total angular momentum about
+        # the origin (net, tether, chaser, target's orbit and spin) holds to the first-order
+        # method's drift, 1e-3 of the target's spin-up (measured 1.3e-4 of its 6.1 N m s);
+        # a contact torque left off the target, or taken about another point, would not
+        total1 = sim.angular_momentum_n_m_s()
+        assert np.linalg.norm(dh) > 1.0
+        assert np.linalg.norm(total1 - total0) < 1e-3 * np.linalg.norm(dh)
 
 
 def test_no_point_is_pushed_from_afar_while_the_net_wraps_the_target():
