@@ -238,9 +238,9 @@ class RigidWorld:
         return base_mass * np.array(self._lin) + link_mass * np.array(link[6])
 
     def angular_momentum_n_m_s(self) -> np.ndarray:
-        """World-frame angular momentum about the world origin of chaser, drum and target,
-        each part's orbital r x m v about its centre of mass plus its spin. The drum's spin
-        is PyBullet's (its hinge is not driven from the reel coordinate): the reel's own,
+        """World-frame angular momentum about the world origin of chaser, drum and target:
+        each part's r x m v at its centre of mass plus its spin about it. The drum's spin is
+        PyBullet's (its hinge is not driven from the reel coordinate); the reel's own,
         I_w omega_w, lives in the tether solve and is not in this sum."""
         c = self._client
         out = np.zeros(3)
@@ -305,5 +305,5 @@ def _body_angular_momentum(mass_kg, inertia_diag_kg_m2, frame_xyzw, position_m, 
     """r x m v + R I R^T omega of a rigid body whose principal inertia frame is
     ``frame_xyzw`` (world) at its centre of mass ``position_m``."""
     rot = np.array(pb.getMatrixFromQuaternion(frame_xyzw)).reshape(3, 3)
-    return (mass_kg * np.cross(position_m, velocity_m_s)
-            + rot @ (np.asarray(inertia_diag_kg_m2) * (rot.T @ np.asarray(angular_velocity_rad_s))))
+    spin = rot @ (np.asarray(inertia_diag_kg_m2) * (rot.T @ np.asarray(angular_velocity_rad_s)))
+    return mass_kg * np.cross(position_m, velocity_m_s) + spin
