@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -337,6 +338,43 @@ def test_nodes_that_hang_on_sigint_are_ended_and_named():
     assert procs["ignores_both"].returncode == -signal.SIGKILL
     for p in procs.values():
         p.stdout.close()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_spinning_node_stops_on_the_signal_itself(sig, tmp_path):
+    """A node run by node_main's `spin` (every controller node) takes SIGINT and SIGTERM with
+    Python's own handlers and wakes its wait every SPIN_WAKE_S, so it stops within that of
+    the signal and leaves with 0 after its shutdown, whatever rclpy's signal handler does
+    (its wake-up of the wait was once lost: node_main.spin). Here rclpy installs none, and
+    the node starts with SIGINT ignored, as a background job's children do; it has no
+    callback of its own, so nothing else wakes it. Under `rclpy.spin` the same node is
+    still in its wait 6 s after SIGINT, and SIGTERM kills it (-15)."""
+    from tethered_net_sim.node_main import SHUTDOWN_TIMEOUT_S, SPIN_WAKE_S
+
+    code = ("from rclpy.node import Node\n"
+            "from rclpy.signals import SignalHandlerOptions\n"
+            "from tethered_net_sim.node_main import run_node\n"
+            "def make():\n"
+            "    node = Node('spin_probe')\n"
+            "    print('ready', flush=True)\n"
+            "    return node\n"
+            "raise SystemExit(run_node(make, signal_handler_options=SignalHandlerOptions.NO))\n")
+    env = dict(os.environ, ROS_DOMAIN_ID="99", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                            env=env, cwd=tmp_path,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.5)                     # in its wait by now
+        sent = time.monotonic()
+        proc.send_signal(sig)
+        code_back = proc.wait(timeout=SPIN_WAKE_S + SHUTDOWN_TIMEOUT_S + 2.0)
+        took = time.monotonic() - sent
+    finally:
+        proc.kill()
+        proc.stdout.close()
+    assert code_back == 0
+    assert took < SPIN_WAKE_S + SHUTDOWN_TIMEOUT_S
 
 
 def test_a_node_that_hangs_on_sigint_writes_its_stacks_before_it_is_ended(tmp_path):

@@ -41,7 +41,10 @@ RECORDER_MODULE = "tethered_net_sim.recorder_node"
 # once, so the physics node's wait for that at the end takes ms, not seconds
 FASTDDS_PROFILES = Path(__file__).parent / "config" / "fastdds_profiles.xml"
 DOMAIN_IDS = range(1, 101)     # 0 is everyone's default; ids above ~101 clash with ports
-STOP_GRACE_S = 10.0
+# [s] how long a node gets after each stop signal: more than a node needs to stop on SIGINT
+# (node_main: SPIN_WAKE_S to see it, at most SHUTDOWN_TIMEOUT_S + SHUTDOWN_BACKSTOP_S to shut
+# down), so only a hung one is sent SIGTERM; 10 s until 2026-12-25
+STOP_GRACE_S = 5.0
 # [s] time a hung node gets to write its stacks (SIGUSR1) before SIGTERM
 STACK_DUMP_WAIT_S = 0.5
 

@@ -27,11 +27,14 @@ import traceback
 from typing import Callable
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import uninstall_signal_handlers
 
 
+SPIN_WAKE_S = 0.25      # how often `spin` looks for a stop signal, at the most
 SHUTDOWN_TIMEOUT_S = 3.0
 SHUTDOWN_CUT_MARK = "shutting down took more than"     # in the warning; `tnet graph` looks for it
 SHUTDOWN_BACKSTOP_S = 1.0
@@ -43,7 +46,29 @@ class StartupError(RuntimeError):
 
 
 def spin(node: Node) -> None:
-    rclpy.spin(node)
+    """Run the node's callbacks until SIGINT or SIGTERM (or a shut-down context).
+
+    Not `rclpy.spin`: that leaves the stop to rclpy's signal handler waking the executor's
+    wait, and in 2 of 6 graph runs on 2026-12-25 (04:13 UTC) the station-keeping node was still
+    in that wait 10 s after its SIGINT, until `tnet graph` sent SIGTERM (its stack, written
+    on SIGUSR1: rclpy's `_wait_for_ready_callbacks`). Here Python's own handlers take both
+    signals, as the recorder's do, and a steady-clock timer wakes the wait every
+    `SPIN_WAKE_S` (a sim-time one would stop with the clock), so the node stops within that
+    time of the signal whatever rclpy's handler does."""
+    stop: list[int] = []
+    uninstall_signal_handlers()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: stop.append(signum))
+    waker = node.create_timer(SPIN_WAKE_S, lambda: None,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not stop and executor.context.ok():
+            executor.spin_once()
+    finally:
+        executor.remove_node(node)
+        node.destroy_timer(waker)
 
 
 def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = spin,

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from std_srvs.srv import SetBool
 
-from tethered_net_sim.node_main import StartupError, run_node
+from tethered_net_sim.node_main import StartupError, run_node, spin
 from tethered_net_sim.ros_interface import (KEEPER_TOPICS, QOS_RELIABLE,
                                             SERVICE_STATION_KEEPING, TOPIC_KEEPER_STATUS,
                                             chaser_measurement_from_odom, period_ns,
@@ -135,7 +134,7 @@ NODE_CLASS = StationKeepingNode    # what tools that start the node in-process t
 def main(args=None) -> int:
     def body(node: StationKeepingNode) -> None:
         node.wait_for_physics()
-        rclpy.spin(node)
+        spin(node)
 
     return run_node(StationKeepingNode, body, args)
 
