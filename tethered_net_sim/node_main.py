@@ -34,7 +34,7 @@ from rclpy.node import Node
 from rclpy.signals import uninstall_signal_handlers
 
 
-SPIN_WAKE_S = 0.25      # how often `spin` looks for a stop signal, at the most
+SPIN_WAKE_S = 0.1       # how often `spin` looks for a stop signal, at the most
 SHUTDOWN_TIMEOUT_S = 3.0
 SHUTDOWN_CUT_MARK = "shutting down took more than"     # in the warning; `tnet graph` looks for it
 SHUTDOWN_BACKSTOP_S = 1.0
