@@ -151,6 +151,29 @@ def _replay(bag, meta, node_class, what, parameters, feed_topics, answer_topic, 
     return answers
 
 
+def _require_topics(bag, topics) -> None:
+    """A replay needs every one of ``topics`` in the recording."""
+    missing_topics = [t for t in topics if t not in bag.topics]
+    if missing_topics:
+        raise BagError(f"{bag.path}: does not record {', '.join(missing_topics)}")
+
+
+def _compare(report: ReplayReport, ticks, recorded: dict[int, bytes],
+             answers: dict[int, bytes], difference) -> ReplayReport:
+    """Fill ``report`` tick by tick: unanswered, identical, or the `Difference` that
+    ``difference(ns, recorded, replayed)`` gives (None: the two answers are the same)."""
+    for ns in ticks:
+        if ns not in answers:
+            report.missing.append(ns / 1e9)
+            continue
+        found = difference(ns, recorded[ns], answers[ns])
+        if found is None:
+            report.identical += 1
+        else:
+            report.differences.append(found)
+    return report
+
+
 def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = None
                  ) -> ReplayReport:
     """The winch-law node against the recorded commands."""
@@ -164,28 +187,24 @@ def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = Non
     law = scenario.control.law if scenario.control else None
     if law not in LAW_MODULES:
         raise BagError(f"{bag.path}: the recorded scenario has no winch law")
-    missing_topics = [t for t in (*MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND) if t not in bag.topics]
-    if missing_topics:
-        raise BagError(f"{bag.path}: does not record {', '.join(missing_topics)}")
+    _require_topics(bag, (*MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND))
     ticks, bundles, recorded = _recorded_ticks(bag, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND)
     parameters = dict(parameters or {})
     answers = _replay(bag, meta, importlib.import_module(LAW_MODULES[law]).NODE_CLASS, law,
                       parameters, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND, JointState, ticks,
                       bundles)
-    report = ReplayReport(Path(bag_path), f"{law} law", "commands", parameters, len(ticks), 0)
-    for ns in ticks:
-        if ns not in answers:
-            report.missing.append(ns / 1e9)
-            continue
-        a, b = (_parse(recorded[ns], deserialize_message, JointState),
-                _parse(answers[ns], deserialize_message, JointState))
+
+    def difference(ns: int, recorded_cdr: bytes, replayed_cdr: bytes) -> Difference | None:
+        a, b = (_parse(recorded_cdr, deserialize_message, JointState),
+                _parse(replayed_cdr, deserialize_message, JointState))
         if _same(a, b):
-            report.identical += 1
-        else:
-            ra = getattr(a, "rate_rad_s", math.nan)
-            rb = getattr(b, "rate_rad_s", math.nan)
-            report.differences.append(Difference(ns / 1e9, _describe(a), _describe(b), rb - ra))
-    return report
+            return None
+        ra = getattr(a, "rate_rad_s", math.nan)
+        rb = getattr(b, "rate_rad_s", math.nan)
+        return Difference(ns / 1e9, _describe(a), _describe(b), rb - ra)
+
+    return _compare(ReplayReport(Path(bag_path), f"{law} law", "commands", parameters,
+                                 len(ticks), 0), ticks, recorded, answers, difference)
 
 
 def has_station_keeping(bag_path: str | Path) -> bool:
@@ -211,9 +230,7 @@ def replay_keeper_check(bag_path: str | Path, parameters: dict[str, float] | Non
     scenario, meta = recorded_scenario(bag)
     if scenario.control is None or scenario.control.station_keeping is None:
         raise BagError(f"{bag.path}: the recorded scenario has no station keeping")
-    missing_topics = [t for t in (*KEEPER_TOPICS, TOPIC_KEEPER_STATUS) if t not in bag.topics]
-    if missing_topics:
-        raise BagError(f"{bag.path}: does not record {', '.join(missing_topics)}")
+    _require_topics(bag, (*KEEPER_TOPICS, TOPIC_KEEPER_STATUS))
     ticks, bundles, recorded = _recorded_ticks(bag, KEEPER_TOPICS, TOPIC_KEEPER_STATUS)
 
     def grant(request, response):
@@ -229,23 +246,17 @@ def replay_keeper_check(bag_path: str | Path, parameters: dict[str, float] | Non
     answers = _replay(bag, meta, importlib.import_module(KEEPER_MODULE).NODE_CLASS,
                       "station-keeping", parameters, KEEPER_TOPICS, TOPIC_KEEPER_STATUS,
                       DiagnosticArray, ticks, bundles, setup)
-    report = ReplayReport(Path(bag_path), "station keeping", "holds", parameters, len(ticks),
-                          0)
 
     def hold(data: bytes) -> str:
         values = status_values(deserialize_message(data, DiagnosticArray))
         return f"hold {values.get('hold')} (wanted {values.get('wanted')})"
 
-    for ns in ticks:
-        if ns not in answers:
-            report.missing.append(ns / 1e9)
-            continue
-        a, b = hold(recorded[ns]), hold(answers[ns])
-        if a == b:
-            report.identical += 1
-        else:
-            report.differences.append(Difference(ns / 1e9, a, b, math.nan))
-    return report
+    def difference(ns: int, recorded_cdr: bytes, replayed_cdr: bytes) -> Difference | None:
+        a, b = hold(recorded_cdr), hold(replayed_cdr)
+        return None if a == b else Difference(ns / 1e9, a, b, math.nan)
+
+    return _compare(ReplayReport(Path(bag_path), "station keeping", "holds", parameters,
+                                 len(ticks), 0), ticks, recorded, answers, difference)
 
 
 def _parse(data: bytes, deserialize, kind):
