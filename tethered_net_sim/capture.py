@@ -146,8 +146,7 @@ class CaptureResult:
             "net_kinetic_energy_closure_start_j": _net_kinetic_j(s, k_close),
             "target_speed_end_m_s": float(np.linalg.norm(
                 [s["target_vx_m_s"][-1], s["target_vy_m_s"][-1], s["target_vz_m_s"][-1]])),
-            "station_keeping_on_s": next(
-                (time_s for time_s, what in self.events if what == "station_keeping:on"), None),
+            "station_keeping_on_s": first_event_s(self.events, "station_keeping:on"),
             **self._stage_figures(),
         }
 
@@ -162,9 +161,7 @@ class CaptureResult:
             return {}
         n = len(control.law_config.schedule)
         out: dict[str, float | None] = {
-            f"gain_stage_{k}_s": next((time_s for time_s, what in self.events
-                                       if what == f"gain_stage:{k}"), None)
-            for k in range(n)}
+            f"gain_stage_{k}_s": first_event_s(self.events, f"gain_stage:{k}") for k in range(n)}
         last = out.get(f"gain_stage_{n - 1}_s")
         s = self.series
         after = (np.flatnonzero(s["time_s"] >= last - 1e-9) if last is not None
@@ -209,12 +206,17 @@ def _min_or_none(values: np.ndarray | None) -> float | None:
     return float(finite.min()) if finite.size else None
 
 
+def first_event_s(events: list[tuple[float, str]], label: str) -> float | None:
+    """When the run's first event ``label`` happened (None if it never did)."""
+    return next((time_s for time_s, what in events if what == label), None)
+
+
 def chaser_target_contact_s(t: np.ndarray, series: dict[str, np.ndarray],
                             events: list[tuple[float, str]]) -> float | None:
     """When the chaser first touched the target: the step event; else the step the series
     carries (`chaser_target_contact_s`, what a recording holds); else, for a series without
     that column, the first 0.05 s sample with a gap <= 0 (a touch between samples is missed)."""
-    event = next((time_s for time_s, what in events if what == "chaser_hits_target"), None)
+    event = first_event_s(events, "chaser_hits_target")
     if event is not None:
         return event
     carried = first_finite(series.get("chaser_target_contact_s"))
