@@ -65,12 +65,11 @@ def _report_loop(what: str, run) -> None:
     path = run.out_dir / "published.json"
     if not path.exists():
         return
+    from tethered_net_sim.physics_node import loop_wall_text
+
     w = json.loads(path.read_text()).get("wall_s")
     if w:
-        print(f"  {what}: physics node loop {w['loop']:.2f} s = physics steps "
-              f"{w['physics_steps']:.2f} + awaiting the controllers "
-              f"{w['awaiting_controllers']:.2f} + sampling {w['sampling']:.2f} + messages "
-              f"{w['messages']:.2f} (+ the rest)", flush=True)
+        print(f"  {what}: {loop_wall_text(w)} (and the rest)", flush=True)
 
 
 def time_graph(name: str, repeats: int) -> tuple[list[float], list[float], list[float],

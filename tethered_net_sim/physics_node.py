@@ -64,6 +64,15 @@ NODE_NAME = "tethered_net_physics"
 _LIVE = ("lockstep", "real_time_factor", "controller_timeout_s")
 
 
+def loop_wall_text(wall_s: dict[str, float]) -> str:
+    """The stepping loop's wall time by part (`PhysicsNode.wall_s`), for its log and the
+    benchmark."""
+    return (f"stepping loop {wall_s['loop']:.2f} s wall: physics steps "
+            f"{wall_s['physics_steps']:.2f} s, awaiting the controllers "
+            f"{wall_s['awaiting_controllers']:.2f} s, sampling {wall_s['sampling']:.2f} s, "
+            f"messages {wall_s['messages']:.2f} s")
+
+
 def _range(low: float, high: float) -> list[FloatingPointRange]:
     return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
 
@@ -440,11 +449,7 @@ class PhysicsNode(Node):
             (Path(self.output_dir) / "published.json").write_text(json.dumps(
                 {"topics": self.published, "tick_resends": self.tick_resends,
                  "wall_s": self.wall_s}, indent=2) + "\n")
-        w = self.wall_s
-        self.get_logger().info(
-            f"stepping loop {w['loop']:.2f} s wall: physics steps {w['physics_steps']:.2f} s, "
-            f"awaiting the controllers {w['awaiting_controllers']:.2f} s, sampling "
-            f"{w['sampling']:.2f} s, messages {w['messages']:.2f} s")
+        self.get_logger().info(loop_wall_text(self.wall_s))
         v = self.result.verdicts.to_dict()
         self.get_logger().info("done: " + ", ".join(
             f"{k} {({True: 'yes', False: 'no'}).get(d.get('passed'), 'n/a')}"
