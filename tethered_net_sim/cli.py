@@ -325,14 +325,7 @@ def format_ensemble_comparison(reports: list[dict], figures: tuple[str, ...]) ->
     control laws compare by their spreads, not by one launch each."""
     verdicts = next((list(r["verdicts"]) for r in reports if r["verdicts"]), [])
     head = ["scenario", *(f"{v} yes" for v in verdicts), *figures]
-    rows = []
-    for r in reports:
-        row = [r["scenario"], *(_verdict_cell(r["verdicts"][v]) if v in r["verdicts"] else "-"
-                                for v in verdicts),
-               *(_cell(r["figures"].get(f)) for f in figures)]
-        if r["stopped"]:
-            row[-1] += f"  [{len(r['stopped'])} stopped]"
-        rows.append(row)
+    rows = [_spread_row([r["scenario"]], r, verdicts, figures) for r in reports]
     return "\n".join([f"side by side ({reports[0]['members']} launches each):",
                       *_columns(head, rows, indent="  ", left_first=True)])
 
@@ -405,6 +398,20 @@ def _verdict_cell(counts: dict) -> str:
                                                if counts["undecided"] else "")
 
 
+def _spread_row(lead: list[str], summary: dict, verdicts: list[str],
+                figures: tuple[str, ...]) -> list[str]:
+    """A table row for an ensemble summary (a sweep point, a scenario of `all`): the
+    ``lead`` cells, each verdict's yes count and each figure's median (min to max), the
+    stopped runs counted on the last cell."""
+    row = list(lead)
+    row += [_verdict_cell(summary["verdicts"][v]) if v in summary["verdicts"] else "-"
+            for v in verdicts]
+    row += [_cell(summary["figures"].get(f)) for f in figures]
+    if summary["stopped"]:
+        row[-1] += f"  [{len(summary['stopped'])} stopped]"
+    return row
+
+
 def format_sweep(report: dict, figures: tuple[str, ...]) -> str:
     """One row per grid point: its values, each verdict's yes count out of the launches that
     decided it (captures), and the figures' median (min to max)."""
@@ -415,15 +422,8 @@ def format_sweep(report: dict, figures: tuple[str, ...]) -> str:
     labels, legend = sweep_value_labels(points)
     verdicts = next((list(p["verdicts"]) for p in points if p["verdicts"]), [])
     head = [*keys, *(f"{v} yes" for v in verdicts), *figures]
-    rows = []
-    for p, label in zip(points, labels):
-        row = [label[k] for k in keys]
-        row += [_verdict_cell(p["verdicts"][v]) if v in p["verdicts"] else "-"
-                for v in verdicts]
-        row += [_cell(p["figures"].get(f)) for f in figures]
-        if p["stopped"]:
-            row[-1] += f"  [{len(p['stopped'])} stopped]"
-        rows.append(row)
+    rows = [_spread_row([label[k] for k in keys], p, verdicts, figures)
+            for p, label in zip(points, labels)]
     return "\n".join(_columns(head, rows) + legend)
 
 
