@@ -698,3 +698,24 @@ def test_control_overrides():
     assert info.value.source.endswith("pd.yaml")
     with pytest.raises(ScenarioError, match=r"control\.\.law: unknown override key"):
         load_scenario("pd", {"control..law": "pd"})
+
+
+def test_a_control_override_through_a_value_is_refused_not_lost():
+    # control.law is a name in the file: a key below it cannot be set, and must not vanish
+    with pytest.raises(ScenarioError, match=r"control\.law\.kp: control\.law is str 'pd', "
+                       r"not a section: it has no key 'kp'"):
+        load_scenario("pd", {"control.law.kp": "abc"})
+    # a list takes a 0-based index, and the rest of the list is the file's
+    s = load_scenario("open_loop", {"control.open_loop.segments.3.start_s": 22.0})
+    segments = load_scenario("open_loop").control.law_config.segments
+    assert s.control.law_config.segments[3].start_s == 22.0
+    assert s.control.law_config.segments[:3] == segments[:3]
+    assert s.control.law_config.segments[4:] == segments[4:]
+    for index in ("5", "x", "-1"):
+        with pytest.raises(ScenarioError, match=r"control\.open_loop\.segments is a list of 5: "
+                           r"expected an index 0-4, got '" + index + "'"):
+            load_scenario("open_loop", {f"control.open_loop.segments.{index}.start_s": 1.0})
+    # the value set is validated as a value of the file would be
+    with pytest.raises(ScenarioError, match=r"control\.open_loop\.segments\[3\]\.start_s: "
+                       r"must be >= 0"):
+        load_scenario("open_loop", {"control.open_loop.segments.3.start_s": -1.0})

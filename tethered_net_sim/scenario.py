@@ -852,7 +852,7 @@ def _apply_overrides(data: Any, overrides: Mapping[str, object], source: str) ->
             continue
         if parts[0] == _CONTROL and len(parts) >= 2 and all(parts):
             # any depth; the controllers package validates the keys and names the bad one
-            merged[_CONTROL] = _set_nested(merged.get(_CONTROL), parts[1:], value)
+            merged[_CONTROL] = _set_nested(merged.get(_CONTROL), parts, 1, value, str(dotted))
             continue
         if len(parts) != 2 or parts[0] not in sections:
             known = [*_TOP_LEVEL_SCALARS, *(f"{s}.<key>" for s in sections), *_OPTIONAL_SECTIONS,
@@ -871,14 +871,32 @@ def _apply_overrides(data: Any, overrides: Mapping[str, object], source: str) ->
     return merged
 
 
-def _set_nested(current: Any, keys: list[str], value: object) -> Any:
-    """`current` with ``current[k0][k1]... = value``, copying the mappings on the way."""
+def _set_nested(current: Any, parts: list[str], depth: int, value: object, dotted: str) -> Any:
+    """`current` with the value at ``parts[depth:]`` set, copying the mappings and lists on
+    the way; a list takes a 0-based index (``control.open_loop.segments.2.start_s``).
+
+    A path through a value that is neither is refused here: validation would see only the
+    file's value and the override would be lost without a word.
+    """
+    head, rest = parts[depth], depth + 1 < len(parts)
+    here = ".".join(parts[:depth])
     if current is None:
         current = {}
-    if not isinstance(current, Mapping):  # let validation report the bad section
-        return current
-    head, *rest = keys
-    return {**current, head: _set_nested(current.get(head), rest, value) if rest else value}
+    if isinstance(current, list):
+        if not head.isdigit() or int(head) >= len(current):
+            raise ScenarioError(f"{here} is a list of {len(current)}: expected an index "
+                                f"0-{len(current) - 1}, got {head!r}", dotted)
+        out = list(current)
+        i = int(head)
+        out[i] = _set_nested(current[i], parts, depth + 1, value, dotted) if rest else value
+        return out
+    if not isinstance(current, Mapping):
+        if depth == 1:  # the section itself is bad: let validation say so, as for any file
+            return current
+        raise ScenarioError(f"{here} is {_describe(current)}, not a section: it has no key "
+                            f"{head!r}", dotted)
+    return {**current,
+            head: _set_nested(current.get(head), parts, depth + 1, value, dotted) if rest else value}
 
 
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, object] | None = None) -> Scenario:
