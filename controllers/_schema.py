@@ -36,7 +36,10 @@ def join(path: str, key: str) -> str:
 
 
 def _kind(value: Any) -> str:
-    return "null" if value is None else f"{type(value).__name__} {value!r}"
+    if value is None:
+        return "null"
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 60 else text[:57] + '...'}"
 
 
 def mapping(d: Any, path: str) -> Mapping:
@@ -94,6 +97,11 @@ def _plain(value: Any) -> Any:
     return value
 
 
+MAX_INTEGER = 2**31 - 1
+"""The largest count a configuration may give: more than any count here needs, and small
+enough for every float and C int it becomes."""
+
+
 # Field checks, called from __post_init__ of frozen dataclasses (hence object.__setattr__).
 
 def real(obj: Any, name: str, *, gt: float | None = None, ge: float | None = None,
@@ -104,7 +112,10 @@ def real(obj: Any, name: str, *, gt: float | None = None, ge: float | None = Non
         return
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ControllerConfigError(name, f"expected a number, got {_kind(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:      # an integer past any float
+        raise ControllerConfigError(name, f"must be finite, got {_kind(value)}") from None
     if not math.isfinite(value):
         raise ControllerConfigError(name, f"must be finite, got {value}")
     if gt is not None and not value > gt:
@@ -120,6 +131,8 @@ def integer(obj: Any, name: str, *, ge: int) -> None:
         raise ControllerConfigError(name, f"expected an integer, got {_kind(value)}")
     if value < ge:
         raise ControllerConfigError(name, f"must be >= {ge}, got {value}")
+    if value > MAX_INTEGER:
+        raise ControllerConfigError(name, f"must be <= {MAX_INTEGER}, got {_kind(value)}")
     object.__setattr__(obj, name, int(value))
 
 

@@ -81,6 +81,12 @@ def _check_profile(obj: Any, name: str, *, allow_empty: bool = False) -> None:
                 f"{name}[{i}].start_s",
                 f"must be greater than {name}[{i - 1}].start_s ({segments[i - 1].start_s}), "
                 f"got {segments[i].start_s}")
+    for i, segment in enumerate(segments):
+        # the law would clamp it at every tick: a profile that asks for it is a mistake
+        beyond = (None if segment.spool_rate_m_s is None
+                  else obj.limits.beyond(segment.spool_rate_m_s))
+        if beyond is not None:
+            raise ControllerConfigError(f"{name}[{i}].spool_rate_m_s", beyond)
 
 
 def _check_period_and_limits(obj: Any) -> None:

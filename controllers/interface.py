@@ -67,6 +67,16 @@ class SpoolLimits(ConfigBase):
         real(self, "max_spool_out_m_s", gt=0.0)
         real(self, "max_spool_in_m_s", gt=0.0)
 
+    def beyond(self, spool_rate_m_s: float) -> str | None:
+        """Why a tether rate (> 0 pays out) is outside the limits, or None if it is not."""
+        if spool_rate_m_s > self.max_spool_out_m_s:
+            return (f"pays out {spool_rate_m_s:g} m/s, beyond limits.max_spool_out_m_s "
+                    f"({self.max_spool_out_m_s:g} m/s), to which the law would clamp it")
+        if -spool_rate_m_s > self.max_spool_in_m_s:
+            return (f"reels in {-spool_rate_m_s:g} m/s, beyond limits.max_spool_in_m_s "
+                    f"({self.max_spool_in_m_s:g} m/s), to which the law would clamp it")
+        return None
+
     def clamp_rate_rad_s(self, omega_rad_s: float, winch_radius_m: float) -> tuple[float, bool]:
         """``omega`` clamped into [-max_out/R, +max_in/R], and whether it had to be."""
         low = -self.max_spool_out_m_s / winch_radius_m

@@ -421,6 +421,55 @@ def test_capture_cli_bad_input(tmp_path, capsys):
         main(["capture", "free", "--snapshots", "a,b"])
 
 
+@pytest.mark.parametrize("argv, key", [
+    (["capture", "pd", "--set", "simulation.duration_s=0.05", "--set",
+      "simulation.duration_s=0.1"], "simulation.duration_s: given twice"),
+    (["capture", "pd", "--set", "simulation.duration_s=0.05", "--duration", "0.1"],
+     "--duration: given both"),
+    (["capture", "pd", "--duration", "0.05", "--spread", "0.5"], "--spread: spreads an ensemble"),
+    (["capture", "pd", "--duration", "0.05", "--snapshots", "1", "--no-plots"],
+     "--snapshots: snapshots are drawn in snapshots.png"),
+    (["deploy", "pd", "--duration", "0.05", "--set", "control.pd.t_ref_n=3"],
+     "control.pd.t_ref_n: a deployment runs no control law"),
+    (["graph", "pd", "--duration", "0.1", "--domain-id", "500"], "--domain-id: must be 0-232"),
+    (["graph", "pd", "--duration", "0.1", "--real-time-factor", "nan"],
+     "--real-time-factor: must be 0-1000"),
+])
+def test_cli_refuses_options_it_would_ignore_or_let_override(tmp_path, capsys, argv, key):
+    assert main(argv + ["--quiet", "--out", str(tmp_path / "out")]) == 2
+    assert f"tnet: error: {key}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["deploy", "center", "--duration", "0.05"],
+    ["capture", "pd", "--duration", "0.05"],
+    ["sweep", "pd", "--vary", "contact.friction_coefficient=0.3,0.5", "--duration", "0.05"],
+    ["graph", "pd", "--duration", "0.1"],
+])
+def test_an_output_folder_that_cannot_be_made_is_refused_before_the_run(tmp_path, capsys, argv):
+    blocker = tmp_path / "afile"
+    blocker.write_text("not a folder")
+    assert main(argv + ["--quiet", "--out", str(blocker / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "tnet: error: --out: cannot make the output folder" in err
+    assert "Not a directory" in err and "Traceback" not in err
+    assert blocker.read_text() == "not a folder"
+
+
+def test_an_existing_recording_is_not_written_over(tmp_path, capsys):
+    bag = tmp_path / "kept.mcap"
+    bag.write_bytes(b"a recording")
+    assert main(["graph", "pd", "--duration", "0.1", "--quiet", "--bag", str(bag), "--out",
+                 str(tmp_path / "out")]) == 2
+    assert "--bag: " + str(bag) + " exists" in capsys.readouterr().err
+    assert bag.read_bytes() == b"a recording"
+    from tethered_net_sim.bag_writer import BagWriter
+
+    with pytest.raises(FileExistsError, match="never written over"):
+        BagWriter(bag)
+    assert bag.read_bytes() == b"a recording"
+
+
 @pytest.mark.parametrize("payout, add_rounds", [
     ("chaser", 8), pytest.param("tether", 2, marks=pytest.mark.xfail(
         strict=True, reason="the tether pay-out rule adds energy and 2 add passes leave snaps "

@@ -90,10 +90,22 @@ def test_open_loop_boundary_reached_by_summed_periods():
     assert law.update(meas(t)).mode == "velocity"
 
 
+def test_open_loop_segment_over_limits_is_refused_in_m_s():
+    # a tether rate the law would clamp at every tick is a mistake in the profile
+    for rate, limit in ((6.0, "max_spool_out_m_s"), (-3.0, "max_spool_in_m_s")):
+        with pytest.raises(ControllerConfigError, match=r"segments\[1\]\.spool_rate_m_s: .* "
+                           r"beyond limits\." + limit):
+            OpenLoopConfig(segments=(ProfileSegment(0.0, "free"), ProfileSegment(
+                1.0, "velocity", spool_rate_m_s=rate)))
+    OpenLoopConfig(segments=(ProfileSegment(0.0, "velocity", spool_rate_m_s=5.0),
+                             ProfileSegment(1.0, "velocity", spool_rate_m_s=-2.0)))
+
+
 def test_open_loop_segment_over_limits_is_clamped_and_reported():
+    # in rad/s the config cannot know the drum (the scenario refuses these; the law clamps)
     cfg = OpenLoopConfig(segments=(
-        ProfileSegment(0.0, "velocity", spool_rate_m_s=6.0, phase="spool_out"),
-        ProfileSegment(1.0, "velocity", spool_rate_m_s=-3.0, phase="closure", closing=True),
+        ProfileSegment(0.0, "velocity", rate_rad_s=-6.0 / R_M, phase="spool_out"),
+        ProfileSegment(1.0, "velocity", rate_rad_s=3.0 / R_M, phase="closure", closing=True),
         ProfileSegment(2.0, "velocity", rate_rad_s=20.0, phase="closure", closing=True)))
     law = OpenLoop(cfg, R_M)
     assert law.update(meas(0.0)).rate_rad_s == -5.0 / R_M

@@ -7,6 +7,7 @@ import json
 import os
 import signal
 import subprocess
+import re
 import sys
 import time
 from pathlib import Path
@@ -199,6 +200,14 @@ def test_replay_check_of_the_station_keeping_node(keeper_recording):
     assert "identical: all 31 commands" in out.stdout and "DIFFERENT: 10 of 31 holds" in out.stdout
 
 
+def test_a_parameter_the_node_does_not_have_is_refused(recording):
+    # rclpy drops an override it has no declaration for: the check would pass unchanged
+    _, bag_path, _, _ = recording
+    with pytest.raises(BagError, match=r"the pd node has no parameter kp_rad_per_n "
+                       r"\(its parameters: .*kp_rad_s_per_n"):
+        replay_check(bag_path, {"kp_rad_per_n": -1.0})
+
+
 def test_a_keeper_parameter_for_a_recording_without_station_keeping_is_refused(recording):
     _, bag_path, _, _ = recording
     out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "replay-check",
@@ -348,6 +357,30 @@ def test_foxglove_layout_shows_recorded_topics(recording):
     assert paths
     for value in paths:
         assert value.split(".", 1)[0] in recorded, value
+
+
+@pytest.mark.parametrize("params, reason", [
+    ({"rate": float("nan")}, "parameter 'rate': must be finite and >= 0, got nan"),
+    ({"rate": -1.0}, "parameter 'rate': must be finite and >= 0"),
+    ({"start_offset_s": -5.0}, "parameter 'start_offset_s': must be finite and >= 0"),
+    ({"topics": ["/nosuch"]}, "parameter 'topics': /nosuch not in"),
+])
+def test_the_player_refuses_settings_it_cannot_play(recording, params, reason):
+    _, bag_path, _, _ = recording
+    with ros_context() as context:
+        with pytest.raises(BagError, match=re.escape(reason)):
+            PlayerNode(context=context, parameter_overrides=[
+                Parameter("bag", value=str(bag_path)),
+                *(Parameter(k, value=v) for k, v in params.items())])
+
+
+def test_tnet_play_says_when_there_is_nothing_to_play(recording):
+    _, bag_path, _, _ = recording
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "play", str(bag_path),
+                          "--rate", "0", "--start", "1e6", "--loop"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr      # and --loop does not spin on nothing
+    assert "nothing to play" in out.stdout + out.stderr
 
 
 def test_tnet_play_plays_a_recording_to_the_end(recording):

@@ -719,3 +719,98 @@ def test_a_control_override_through_a_value_is_refused_not_lost():
     with pytest.raises(ScenarioError, match=r"control\.open_loop\.segments\[3\]\.start_s: "
                        r"must be >= 0"):
         load_scenario("open_loop", {"control.open_loop.segments.3.start_s": -1.0})
+
+
+@pytest.mark.parametrize("name", ["../d1/center", "/tmp/abs", "", " ", "..", ".", "a\\b"])
+def test_a_name_that_is_not_a_plain_file_name_is_refused(name):
+    # the name is the run's output folder: a path in it would write outside --out
+    with pytest.raises(ScenarioError, match=r"name: must be a plain file name"):
+        load_scenario("center", {"name": name})
+    assert load_scenario("center", {"name": "my run-2.b"}).name == "my run-2.b"
+
+
+def test_durations_and_samples_fall_on_whole_time_steps():
+    with pytest.raises(ScenarioError, match=r"simulation\.output_interval_s: must be a whole "
+                       r"number of time steps"):
+        load_scenario("double", {"simulation.output_interval_s": 0.0015})
+    with pytest.raises(ScenarioError, match=r"simulation\.duration_s: must be a whole number"):
+        load_scenario("double", {"simulation.time_step_s": 0.15, "simulation.duration_s": 0.2,
+                                 "simulation.output_interval_s": 0.15})
+    with pytest.raises(ScenarioError, match=r"simulation\.output_interval_s: must be <= "
+                       r"duration_s"):
+        load_scenario("double", {"simulation.duration_s": 0.2, "simulation.output_interval_s": 5})
+    # what rounding leaves of a whole number (0.3 / 0.1 = 2.9999999999999996) is one
+    s = load_scenario("double", {"simulation.time_step_s": 0.1, "simulation.duration_s": 0.3,
+                                 "simulation.output_interval_s": 0.1})
+    assert s.simulation.steps == 3
+
+
+def test_counts_past_any_use_are_refused_not_a_traceback():
+    big = 10**400
+    with pytest.raises(ScenarioError, match=r"simulation\.substeps: must be <= 2147483647"):
+        load_scenario("double", {"simulation.substeps": big})
+    with pytest.raises(ScenarioError, match=r"control\.pd\.tethers_on_drum: must be <= "):
+        load_scenario("pd", {"control.pd.tethers_on_drum": big})
+    with pytest.raises(ScenarioError, match=r"control\.pd\.kp_rad_s_per_n: must be finite"):
+        load_scenario("pd", {"control.pd.kp_rad_s_per_n": big})
+
+
+def test_rates_the_motor_or_law_would_clamp_are_refused():
+    with pytest.raises(ScenarioError, match=r"winch\.commanded_rate_rad_s: must be within "
+                       r"\+-max_rate_rad_s \(200\.0\)"):
+        load_scenario("center", {"winch.mode": "velocity", "winch.commanded_rate_rad_s": -1000})
+    # the pd lead-in's 20 rad/s is 1.04 m/s on the drum; 50 rad/s would be 2.6 m/s in
+    with pytest.raises(ScenarioError, match=r"control\.pd\.lead_in\[3\]\.rate_rad_s: 50 rad/s "
+                       r"on the drum \(r_w \+ r_t = 0\.052 m\) reels in 2\.6 m/s, beyond "
+                       r"limits\.max_spool_in_m_s"):
+        load_scenario("pd", {"control.pd.lead_in.3.rate_rad_s": 50})
+    with pytest.raises(ScenarioError, match=r"control\.open_loop\.segments\[1\]\.spool_rate_m_s: "
+                       r"pays out 6 m/s"):
+        load_scenario("open_loop", {"control.open_loop.segments.1.spool_rate_m_s": 6})
+    # raising the limit lets the same rate through
+    assert load_scenario("pd", {"control.pd.lead_in.3.rate_rad_s": 50,
+                                "control.pd.limits.max_spool_in_m_s": 3.0})
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("[1, 2]: 3", "a key must be a name, got a sequence"),
+    ("net: {side_length_m: 22, {a: 1}: 1}", "a key must be a name, got a mapping"),
+])
+def test_a_key_that_is_not_a_name_is_invalid_yaml(tmp_path, text, reason):
+    with pytest.raises(ScenarioError, match=r":1: invalid YAML: " + reason):
+        load_scenario(write(tmp_path, text + "\n"))
+
+
+def test_yaml_merge_keys_merge_and_may_be_overridden(tmp_path):
+    text = "base: &b {side_length_m: 12, mesh_length_m: 2}\n"
+    s = load_scenario(write(tmp_path, "net: {<<: {side_length_m: 12, mesh_length_m: 2}}\n"))
+    assert (s.net.side_length_m, s.net.mesh_length_m) == (12.0, 2.0)
+    s = load_scenario(write(tmp_path, "net: {<<: {side_length_m: 12, mesh_length_m: 2}, "
+                                      "side_length_m: 10}\n"))
+    assert (s.net.side_length_m, s.net.mesh_length_m) == (10.0, 2.0)
+    with pytest.raises(ScenarioError, match=r"base: unknown key"):
+        load_scenario(write(tmp_path, text + "net: *b\n"))
+
+
+def test_a_urdf_override_is_relative_to_where_it_was_typed(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    urdf = tmp_path / "my.urdf"
+    urdf.write_text((Path(__file__).parents[1] / "tethered_net_sim" / "targets"
+                     / "zenit2.urdf").read_text())
+    assert load_scenario("free", {"target.urdf": "my.urdf"}).target.urdf == str(urdf)
+    assert load_scenario("free", {"target": {"urdf": "./my.urdf"}}).target.urdf == str(urdf)
+    assert load_scenario("free", {"target.urdf": "zenit2"}).target.urdf == "zenit2"
+
+
+def test_a_scenario_file_of_any_extension_reads_as_a_yaml_one(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "my.urdf").write_text("x")
+    for name in ("run.yaml", "run.txt"):
+        s = load_scenario(write(tmp_path, "target: {urdf: sub/my.urdf}\n", name))
+        assert s.name == "run"
+        assert s.target.urdf == str(tmp_path / "sub" / "my.urdf")
+
+
+def test_a_directory_is_not_a_scenario(tmp_path):
+    with pytest.raises(ScenarioError, match=r"is a directory, not a scenario file"):
+        load_scenario(tmp_path)

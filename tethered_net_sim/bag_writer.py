@@ -25,7 +25,11 @@ class _UnbufferedFile:
     """Every write goes straight to the OS: a closed chunk survives the process."""
 
     def __init__(self, path: Path):
-        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        try:        # a new file only: a recording is never overwritten
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:
+            raise FileExistsError(f"{path}: a file of that name exists, and a recording is "
+                                  "never written over: give a new path") from None
         self._pos = 0
 
     def write(self, data: bytes) -> int:

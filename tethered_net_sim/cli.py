@@ -5,6 +5,7 @@ import argparse
 import contextlib
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -16,6 +17,13 @@ from .scenario import (CAPTURE_SCENARIOS, ScenarioError, available_scenarios, lo
 from .sweep import grid_value_text, value_text
 from .target_model import TargetModelError
 from .workers import run_each
+
+MAX_DOMAIN_ID = 232
+"""The highest ROS_DOMAIN_ID ROS 2 allows (docs.ros.org, "The ROS_DOMAIN_ID")."""
+SPREAD_DEFAULT = 1e-9
+"""Relative change of the corner speed between an ensemble's launches."""
+DEFAULT_SNAPSHOTS_S = (50.0, 80.0, 120.0)
+"""When a capture's Fig 4.7-style snapshots are taken, unless --snapshots says."""
 
 THESIS_CONFIGURATIONS = ("center", "single", "double")
 
@@ -118,11 +126,46 @@ def _each(jobs: int, work, items: list, names: list[str], quiet: bool) -> list:
 
 
 def _overrides(args: argparse.Namespace) -> dict:
-    """--set KEY=VALUE pairs, plus --duration as simulation.duration_s."""
-    overrides = dict(parse_override(text) for text in args.set)
+    """--set KEY=VALUE pairs, plus --duration as simulation.duration_s; a key given twice is
+    refused (the last would win without a word)."""
+    overrides: dict = {}
+    for text in args.set:
+        key, value = parse_override(text)
+        if key in overrides:
+            raise ScenarioError(f"given twice (--set {text!r} after "
+                                f"{key}={overrides[key]!r})", key)
+        overrides[key] = value
     if args.duration is not None:
+        if "simulation.duration_s" in overrides:
+            raise ScenarioError("given both as --duration and as --set "
+                                "simulation.duration_s", "--duration")
         overrides["simulation.duration_s"] = args.duration
     return overrides
+
+
+def _output_dir(text: str, flag: str = "--out") -> Path:
+    """The output folder, made now: one that cannot be made is found before the run, not
+    after it, when its results would be lost."""
+    path = Path(text)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ScenarioError(f"cannot make the output folder {text!r}: "
+                            f"{err.strerror or err}", flag) from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ScenarioError(f"cannot write in the output folder {text!r}", flag)
+    return path
+
+
+def _check_plain_options(args: argparse.Namespace) -> None:
+    """Options that would be ignored without a word are refused."""
+    if args.ensemble is None and args.spread != SPREAD_DEFAULT:
+        raise ScenarioError("spreads an ensemble's launches: give --ensemble N too", "--spread")
+    snapshots = getattr(args, "snapshots", None)
+    if snapshots is not None and (args.no_plots or args.ensemble is not None):
+        raise ScenarioError("snapshots are drawn in snapshots.png, which "
+                            + ("--no-plots" if args.no_plots else "an ensemble")
+                            + " does not write", "--snapshots")
 
 
 def _deploy_one(job: tuple) -> object:
@@ -130,7 +173,9 @@ def _deploy_one(job: tuple) -> object:
     from .deployment import run_deployment, write_series_csv
 
     scenario, out_dir, plots, progress_on = job
-    result = run_deployment(scenario, progress=_Progress(scenario.name, enabled=progress_on))
+    with _target_errors():
+        result = run_deployment(scenario, progress=_Progress(scenario.name,
+                                                             enabled=progress_on))
     run_dir = out_dir / scenario.name
     write_series_csv(result, run_dir / "series.csv")
     (run_dir / "indices.json").write_text(json.dumps(result.indices, indent=2) + "\n")
@@ -150,12 +195,24 @@ def cmd_deploy(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     names = list(THESIS_CONFIGURATIONS) if args.scenario == "all" else [args.scenario]
     _check_jobs(args, len(names))
+    _check_plain_options(args)
+    set_control = [k for k in overrides if k.split(".")[0] == "control"]
+    if set_control:
+        raise ScenarioError("a deployment runs no control law (the winch is in its "
+                            "winch.mode); 'tnet capture' runs it", set_control[0])
     scenarios = [load_scenario(name, overrides) for name in names]
-    out_dir = Path(args.out)
+    for scenario in scenarios:
+        if scenario.control is not None and not args.quiet:
+            print(f"tnet: note: {scenario.name}: a deployment runs no control law; its "
+                  f"control section ({scenario.control.law}) is not used, the winch is "
+                  f"{scenario.winch.mode} ('tnet capture' runs the law)", file=sys.stderr)
+    out_dir = _output_dir(args.out)
     if args.ensemble is not None:
         from .ensemble import run_deployment_ensemble
 
-        return _ensembles(args, scenarios, out_dir, run_deployment_ensemble, "deployment")
+        with _target_errors():
+            return _ensembles(args, scenarios, out_dir, run_deployment_ensemble,
+                              "deployment")
     # with several workers their progress lines would interleave: only the serial run shows it
     progress_on = not args.quiet and args.jobs == 1
     results = _each(args.jobs, _deploy_one, [(scenario, out_dir, not args.no_plots,
@@ -237,15 +294,18 @@ def cmd_capture(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
     _check_jobs(args, len(names))
+    _check_plain_options(args)
     scenarios = [load_scenario(name, overrides) for name in names]
     _warn_tether_stability(scenarios)
-    out_dir = Path(args.out)
+    out_dir = _output_dir(args.out)
     if args.ensemble is not None:
         from .ensemble import run_capture_ensemble
 
-        return _ensembles(args, scenarios, out_dir, run_capture_ensemble, "capture")
+        with _target_errors():
+            return _ensembles(args, scenarios, out_dir, run_capture_ensemble, "capture")
     progress_on = not args.quiet and args.jobs == 1
-    done = _each(args.jobs, _capture_one, [(scenario, out_dir, args.snapshots,
+    snapshots = DEFAULT_SNAPSHOTS_S if args.snapshots is None else args.snapshots
+    done = _each(args.jobs, _capture_one, [(scenario, out_dir, snapshots,
                                             not args.no_plots, progress_on)
                                            for scenario in scenarios],
                  [sc.name for sc in scenarios], args.quiet)
@@ -432,6 +492,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     vary = [parse_vary(text) for text in args.vary]
     fixed = _overrides(args)
+    _check_plain_options(args)
+    out_root = _output_dir(args.out)
     points = grid_points(args.scenario, vary, fixed)
     capture = is_capture(points[0].scenario)
     if capture:
@@ -452,8 +514,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     report = {"scenario": points[0].scenario.name, "varied": [k for k, _ in vary],
               "fixed": fixed, "launches_per_point": members,
               "spread": args.spread, **sweep_report(points, results)}
-    run_dir = Path(args.out) / points[0].scenario.name
-    run_dir.mkdir(parents=True, exist_ok=True)
+    run_dir = _output_dir(str(out_root / points[0].scenario.name))
     (run_dir / "sweep.json").write_text(json.dumps(report, indent=2) + "\n")
     unknown = [f for f in figures if all(f not in p["figures"] for p in report["points"])]
     if unknown:       # after the runs are saved: a typo here loses nothing
@@ -483,13 +544,27 @@ def cmd_graph(args: argparse.Namespace) -> int:
     from .node_main import SHUTDOWN_TIMEOUT_S
 
     overrides = _overrides(args)
+    # checked here, before any node starts, as the nodes would check them
+    if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
+        raise ScenarioError(f"must be 0-{MAX_DOMAIN_ID} (ROS 2's domain ids; 0-101 on every "
+                            f"platform), got {args.domain_id}", "--domain-id")
+    if not (math.isfinite(args.real_time_factor) and 0.0 <= args.real_time_factor <= 1000.0):
+        raise ScenarioError(f"must be 0-1000 (0: as fast as possible), got "
+                            f"{args.real_time_factor}", "--real-time-factor")
     names = list(CAPTURE_SCENARIOS) if args.scenario == "all" else [args.scenario]
     scenarios = [load_scenario(name, overrides) for name in names]
     for scenario in scenarios:
         if scenario.target is None or scenario.control is None:
             raise ScenarioError("the ROS graph runs capture scenarios (a target and a control "
                                 "section); use 'tnet deploy' for deployments", "control")
-    out_dir = Path(args.out)
+    if args.bag and not args.no_record:
+        bags = ([Path(args.bag)] if len(scenarios) == 1 else
+                [Path(args.bag) / f"{sc.name}.mcap" for sc in scenarios])
+        taken = [str(b) for b in bags if b.exists()]
+        if taken:
+            raise ScenarioError(f"{', '.join(taken)} exists, and a recording is never written "
+                                "over: give a new path", "--bag")
+    out_dir = _output_dir(args.out)
     summary, status = {}, 0
     _warn_tether_stability(scenarios)
     for scenario in scenarios:
@@ -560,11 +635,13 @@ def _bag_error(err) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .bag_reader import BagError
+    from .bag_reader import BagError, open_bag
     from .bag_report import bag_report
 
-    out = Path(args.out) if args.out else Path("out/report") / Path(args.bag).stem
     try:
+        open_bag(args.bag)      # a bad file is named before an output folder is made for it
+        out = _output_dir(args.out if args.out else
+                          str(Path("out/report") / Path(args.bag).stem))
         summary = bag_report(args.bag, out, plots=not args.no_plots)
     except BagError as err:
         return _bag_error(err)
@@ -648,7 +725,7 @@ def _add_ensemble_arguments(p: argparse.ArgumentParser,
                    help="run N launches that differ by a tiny change of the corner speed and "
                    "print the spread of the figures (and the verdict counts of a capture; "
                    f"docs/capture.md: convergence); {writes}")
-    p.add_argument("--spread", type=float, default=1e-9, metavar="S",
+    p.add_argument("--spread", type=float, default=SPREAD_DEFAULT, metavar="S",
                    help="relative change of the corner speed between ensemble members "
                    "(default 1e-9)")
     p.add_argument("--jobs", type=int, default=1, metavar="J",
@@ -684,7 +761,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a parameter, e.g. --set control.pd.kp_rad_s_per_n=-1")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (same as --set simulation.duration_s=S)")
-    p.add_argument("--snapshots", type=_parse_times, default=(50.0, 80.0, 120.0),
+    p.add_argument("--snapshots", type=_parse_times, default=None,
                    metavar="T1,T2,..", help="times [s] of the Fig 4.7-style snapshots "
                    "(default 50,80,120; those past the end are taken at the end)")
     p.add_argument("--out", default="out/capture", help="output folder (default out/capture)")

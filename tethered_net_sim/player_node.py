@@ -10,6 +10,7 @@ message types are installed; a topic whose type is not is skipped with a warning
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -63,9 +64,18 @@ class PlayerNode(Node):
         self.wait_s = float(p("wait_s", 1.0, "[s] wall time to wait for a subscriber first"))
         if not self.bag_path:
             raise BagError("parameter 'bag' (the MCAP file to play) is required")
+        for name, value in (("rate", self.rate), ("start_offset_s", self.start_offset_s),
+                            ("wait_s", self.wait_s)):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise BagError(f"parameter {name!r}: must be finite and >= 0, got {value}")
         self.bag: Bag = open_bag(self.bag_path)
         if self.bag.note:
             self.get_logger().warning(self.bag.note)
+        recorded = {topic for topic, _, _ in self.bag.channels.values()}
+        missing = [t for t in topics if t not in recorded]
+        if missing:
+            raise BagError(f"parameter 'topics': {', '.join(missing)} not in {self.bag.path} "
+                           f"(it records {', '.join(sorted(recorded))})")
         self._pubs = {}
         for topic, kind, meta in self.bag.channels.values():
             if topics and topic not in topics:
@@ -125,6 +135,11 @@ def main(args=None) -> int:
         while rclpy.ok():
             n = node.play_once(rclpy.ok)
             node.get_logger().info(f"played {n} messages from {Path(node.bag_path).name}")
+            if n == 0 and rclpy.ok():   # (and a loop would spin on nothing)
+                node.get_logger().warning(
+                    "nothing to play: the topics played have no message from "
+                    f"start_offset_s = {node.start_offset_s:g} s on")
+                break
             if not node.loop:
                 break
         node.wait_for_acks()

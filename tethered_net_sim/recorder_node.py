@@ -56,8 +56,14 @@ def _first_field_is_stamp(type_name: str) -> bool:
 
 
 def default_bag_path(scenario_name: str) -> Path:
+    """bags/<scenario>_<UTC stamp>.mcap, with _2, _3, ... if a run of the same second has it."""
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
-    return Path("bags") / f"{scenario_name}_{stamp}.mcap"
+    path = Path("bags") / f"{scenario_name}_{stamp}.mcap"
+    k = 1
+    while path.exists():
+        k += 1
+        path = Path("bags") / f"{scenario_name}_{stamp}_{k}.mcap"
+    return path
 
 
 class RecorderNode(Node):

@@ -120,6 +120,14 @@ def _replay(bag, meta, node_class, what, parameters, feed_topics, answer_topic, 
                 node = node_class(context=context, parameter_overrides=overrides)
             except Exception as err:
                 raise BagError(f"cannot start the {what} node: {err}") from None
+            unknown = [k for k in parameters if not node.has_parameter(k)]
+            if unknown:     # rclpy drops an override it has no declaration for
+                known = sorted(n for n in node.get_parameters_by_prefix("")
+                               if n not in ("scenario", "use_sim_time",
+                                            "start_type_description_service"))
+                node.destroy_node()
+                raise BagError(f"the {what} node has no parameter {', '.join(unknown)} "
+                               f"(its parameters: {', '.join(known)})")
             feeder = rclpy.create_node("replay_feeder", context=context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(node)

@@ -138,6 +138,11 @@ def _fmt(x: float) -> str:
     return repr(x) if isinstance(x, float) else str(x)
 
 
+MAX_INTEGER = 2**31 - 1
+"""The largest count a scenario may give (more than any count here needs; it must fit the
+kernels' C ints and floats)."""
+
+
 def _coerce(value: object, kind: Any, path: str) -> object:
     """Check `value` against the annotated field type, return it normalised.
 
@@ -163,6 +168,8 @@ def _coerce(value: object, kind: Any, path: str) -> object:
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise ScenarioError(f"expected an integer, got {_describe(value)}", path)
+        if abs(value) > MAX_INTEGER:
+            raise ScenarioError(f"must be <= {MAX_INTEGER}, got {_describe(value)}", path)
         return int(value)
     if typing.get_origin(kind) is tuple:
         items = typing.get_args(kind)
@@ -365,6 +372,13 @@ class WinchParams(_Validated):
     # fairlead and the drum reels in no further (a ring is not wound on; docs/model.md)
     ring_stop_m: float = _non_negative(0.1)
 
+    def _check_consistency(self) -> None:
+        if abs(self.commanded_rate_rad_s) > self.max_rate_rad_s:
+            raise ScenarioError(
+                f"must be within +-max_rate_rad_s ({self.max_rate_rad_s!r}), to which the motor "
+                f"would clamp it; got {self.commanded_rate_rad_s!r}",
+                self._path("commanded_rate_rad_s"))
+
     @property
     def inertia_kg_m2(self) -> float:
         """Drum inertia about its axis, solid cylinder 0.5*m*r^2."""
@@ -386,6 +400,12 @@ class InitialConditions(_Validated):
     net_speed_m_s: float = _non_negative(0.0)
     stowing_ratio: float = _param(0.1, gt=0.0, le=1.0)
     chaser_distance_m: float = _positive(2.0)
+
+
+def _whole_steps(value_s: float, step_s: float) -> bool:
+    """Whether `value_s` is a whole number of steps, to rounding (0.3 / 0.1 is 2.9999...)."""
+    steps = round(value_s / step_s)
+    return steps >= 1 and abs(steps * step_s - value_s) <= 1e-9 * max(value_s, 1.0)
 
 
 @dataclass(frozen=True)
@@ -441,6 +461,17 @@ class SimulationParams(_Validated):
                 f"must be >= time_step_s ({self.time_step_s!r}), got {self.duration_s!r}",
                 self._path("duration_s"),
             )
+        # the run and its samples fall on steps: a value between two would be rounded to one
+        for key in ("duration_s", "output_interval_s"):
+            value = getattr(self, key)
+            if not _whole_steps(value, self.time_step_s):
+                raise ScenarioError(
+                    f"must be a whole number of time steps (time_step_s = "
+                    f"{self.time_step_s!r}), got {value!r}", self._path(key))
+        if self.output_interval_s > self.duration_s:
+            raise ScenarioError(
+                f"must be <= duration_s ({self.duration_s!r}): the run would have one sample, "
+                f"at t = 0; got {self.output_interval_s!r}", self._path("output_interval_s"))
 
     @property
     def steps(self) -> int:
@@ -609,6 +640,11 @@ class Scenario(_Validated):
         hints = typing.get_type_hints(Scenario, localns={"ControlConfig": object})
         for key in _TOP_LEVEL_SCALARS:
             object.__setattr__(self, key, _coerce(getattr(self, key), hints[key], key))
+        if (not self.name.strip() or self.name in (".", "..") or not self.name.isprintable()
+                or any(c in self.name for c in "/\\")):
+            raise ScenarioError("must be a plain file name: it names the run's output folder "
+                                "and recording (no '/' or '\\', not '.' or '..', not empty), "
+                                f"got {self.name!r}", "name")
         for key, cls in _SECTIONS.items():
             if not isinstance(getattr(self, key), cls):
                 raise ScenarioError(f"expected {cls.__name__}, got {_describe(getattr(self, key))}", key)
@@ -623,6 +659,22 @@ class Scenario(_Validated):
                 raise ScenarioError(f"expected ControlConfig or None, got {_describe(self.control)}",
                                     _CONTROL)
             self._check_control_periods()
+            self._check_profile_rates()
+
+    def _check_profile_rates(self) -> None:
+        """A profile's winch rates (rad/s) against the law's tether limits (m/s), which need
+        the drum's radius: the law would clamp a rate beyond them at every tick."""
+        law = self.control.law_config
+        radius_m = self.winch_effective_radius_m
+        for key in ("segments", "lead_in"):
+            for i, segment in enumerate(getattr(law, key, ())):
+                if segment.rate_rad_s is None:
+                    continue
+                beyond = law.limits.beyond(-segment.rate_rad_s * radius_m)
+                if beyond is not None:
+                    raise ScenarioError(
+                        f"{segment.rate_rad_s:g} rad/s on the drum (r_w + r_t = {radius_m:g} m) "
+                        + beyond, f"{_CONTROL}.{self.control.law}.{key}[{i}].rate_rad_s")
 
     def _check_control_periods(self) -> None:
         """A law runs on physics steps: its period must be a whole number of time steps, so
@@ -634,8 +686,7 @@ class Scenario(_Validated):
         if self.control.station_keeping is not None:
             periods[f"{_CONTROL}.station_keeping.period_s"] = self.control.station_keeping.period_s
         for path, period in periods.items():
-            steps = round(period / dt)
-            if steps < 1 or abs(steps * dt - period) > 1e-9 * max(period, 1.0):
+            if not _whole_steps(period, dt):
                 raise ScenarioError(
                     f"must be a whole number of time steps (simulation.time_step_s = "
                     f"{_fmt(dt)}), got {_fmt(period)}", path)
@@ -683,7 +734,7 @@ def _from_dict(data: Mapping[str, Any] | None, source: str) -> Scenario:
         if key not in allowed:
             raise ScenarioError(f"unknown key (known: {_known(allowed)})", str(key))
 
-    from_file = source.endswith((".yaml", ".yml"))
+    from_file = source != _DICT_SOURCE
     kwargs: dict[str, Any] = {}
     for key, cls in {**_SECTIONS, **_OPTIONAL_SECTIONS}.items():
         raw = data.get(key)
@@ -793,7 +844,12 @@ _Loader.add_implicit_resolver(
 def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict:
     seen: dict[object, int] = {}
     for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":   # <<: a merge, which may be overridden
+            continue
         key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, typing.Hashable):
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a key must be a name, got a {key_node.id}", key_node.start_mark)
         if key in seen:
             raise yaml.constructor.ConstructorError(
                 None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})",
@@ -827,6 +883,9 @@ def _resolve_path(name_or_path: str | Path) -> Path:
     path = Path(name_or_path)
     if path.is_file():
         return path
+    if path.is_dir():
+        raise ScenarioError("is a directory, not a scenario file (available scenarios: "
+                            f"{', '.join(available_scenarios())})", source=str(name_or_path))
     name = str(name_or_path)
     packaged = SCENARIO_DIR / f"{name}.yaml"
     if re.fullmatch(r"[\w.-]+", name) and not name.endswith((".yaml", ".yml")) and packaged.is_file():
@@ -847,6 +906,12 @@ def _apply_overrides(data: Any, overrides: Mapping[str, object], source: str) ->
     sections = {**_SECTIONS, **_OPTIONAL_SECTIONS}
     for dotted, value in overrides.items():
         parts = str(dotted).split(".")
+        if parts[0] == "target" and isinstance(value, Mapping if len(parts) == 1 else str):
+            # a relative URDF path typed on the command line means from where it was typed
+            if len(parts) == 1:
+                value = _urdf_relative_to(value, Path.cwd())
+            elif parts[1] == "urdf":
+                value = _urdf_relative_to({"urdf": value}, Path.cwd())["urdf"]
         if len(parts) == 1 and parts[0] in (*_TOP_LEVEL_SCALARS, *_OPTIONAL_SECTIONS, _CONTROL):
             merged[parts[0]] = value  # a scalar, or a whole optional section (null: none)
             continue
