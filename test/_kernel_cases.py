@@ -83,8 +83,9 @@ def _drive() -> list[str]:
                 digests.append(sim.state_digest())
     stop = load_scenario("double", {
         **SMALL_NET, "simulation.duration_s": 1.0, "winch.mode": "velocity",
-        "winch.commanded_rate_rad_s": 80.0, "winch.max_rate_rad_s": 60.0})
+        "winch.max_rate_rad_s": 60.0})
     with Simulation(stop) as sim:
+        sim.set_winch_command("velocity", 80.0)    # past the rate limit, reeling in
         for k in range(1, 1001):
             if k == 850:
                 # paying out past the jammed ring: the material goes through it uncut, and

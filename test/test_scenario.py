@@ -736,9 +736,14 @@ def test_durations_and_samples_fall_on_whole_time_steps():
     with pytest.raises(ScenarioError, match=r"simulation\.duration_s: must be a whole number"):
         load_scenario("double", {"simulation.time_step_s": 0.15, "simulation.duration_s": 0.2,
                                  "simulation.output_interval_s": 0.15})
-    with pytest.raises(ScenarioError, match=r"simulation\.output_interval_s: must be <= "
-                       r"duration_s"):
-        load_scenario("double", {"simulation.duration_s": 0.2, "simulation.output_interval_s": 5})
+    # samples that miss the end are allowed (a short trial run), and said
+    short = load_scenario("double", {"simulation.duration_s": 0.01})
+    assert short.simulation.sampling_warning() == (
+        "simulation.output_interval_s (0.05 s) does not divide the run (0.01 s): the last "
+        "sample, which the figures at the end read, is at t = 0 s")
+    assert load_scenario("double", {"simulation.duration_s": 0.12}).simulation \
+        .sampling_warning().endswith("is at t = 0.1 s")
+    assert load_scenario("double").simulation.sampling_warning() is None
     # what rounding leaves of a whole number (0.3 / 0.1 = 2.9999999999999996) is one
     s = load_scenario("double", {"simulation.time_step_s": 0.1, "simulation.duration_s": 0.3,
                                  "simulation.output_interval_s": 0.1})

@@ -201,6 +201,7 @@ def cmd_deploy(args: argparse.Namespace) -> int:
         raise ScenarioError("a deployment runs no control law (the winch is in its "
                             "winch.mode); 'tnet capture' runs it", set_control[0])
     scenarios = [load_scenario(name, overrides) for name in names]
+    _warn_sampling(scenarios)
     for scenario in scenarios:
         if scenario.control is not None and not args.quiet:
             print(f"tnet: note: {scenario.name}: a deployment runs no control law; its "
@@ -274,6 +275,16 @@ def _warn_tether_stability(scenarios: list) -> None:
     for scenario in scenarios:
         warning = tether_stability_warning(scenario)
         if warning is not None:
+            print(f"tnet: warning: {warning}", file=sys.stderr)
+    _warn_sampling(scenarios)
+
+
+def _warn_sampling(scenarios: list) -> None:
+    said = set()
+    for scenario in scenarios:
+        warning = scenario.simulation.sampling_warning()
+        if warning is not None and warning not in said:
+            said.add(warning)
             print(f"tnet: warning: {warning}", file=sys.stderr)
 
 
@@ -498,6 +509,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     capture = is_capture(points[0].scenario)
     if capture:
         _warn_tether_stability([p.scenario for p in points])
+    else:
+        _warn_sampling([p.scenario for p in points])
     figures = (tuple(f.strip() for f in args.figures.split(",") if f.strip()) if args.figures
                else CAPTURE_SWEEP_FIGURES if capture else DEPLOYMENT_SWEEP_FIGURES)
     members = 1 if args.ensemble is None else args.ensemble

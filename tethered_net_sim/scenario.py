@@ -468,10 +468,18 @@ class SimulationParams(_Validated):
                 raise ScenarioError(
                     f"must be a whole number of time steps (time_step_s = "
                     f"{self.time_step_s!r}), got {value!r}", self._path(key))
-        if self.output_interval_s > self.duration_s:
-            raise ScenarioError(
-                f"must be <= duration_s ({self.duration_s!r}): the run would have one sample, "
-                f"at t = 0; got {self.output_interval_s!r}", self._path("output_interval_s"))
+
+    def sampling_warning(self) -> str | None:
+        """What a user should be told when the samples miss the run's end (a short trial run
+        keeps the default interval): the figures "at the end" are then read off the last
+        sample, not the last step."""
+        every = self.output_every_steps
+        if self.steps % every == 0:
+            return None
+        last_s = (self.steps // every) * every * self.time_step_s
+        return (f"simulation.output_interval_s ({self.output_interval_s:g} s) does not divide "
+                f"the run ({self.duration_s:g} s): the last sample, which the figures at the "
+                f"end read, is at t = {last_s:g} s")
 
     @property
     def steps(self) -> int:
