@@ -484,3 +484,41 @@ def test_run_graph_names_the_nodes_whose_shutdown_was_cut_off(tmp_path):
     (tmp_path / "winch_law.log").write_text(f"[INFO] law\nwarning: {SHUTDOWN_CUT_MARK} 3.0 s\n")
     (tmp_path / "physics.log").write_text("[INFO] done: closure no\n")
     assert cut_shutdowns(tmp_path, ["physics", "winch_law", "no_log"]) == ["winch_law"]
+
+
+@pytest.mark.parametrize("args, said", [
+    (["-p", "duraton_s:=3.0"], "error: no parameter duraton_s (this node's: "),
+    (["-p", "scenario:="], "error: bad arguments: "),
+])
+def test_a_node_refuses_arguments_it_would_drop_or_cannot_parse(tmp_path, args, said):
+    """rclpy drops a parameter the node does not declare: a misspelt one would run the
+    default scenario without a word. rcl cannot parse an override without a value. Both end
+    with one line and exit 2, before any stepping."""
+    env = dict(os.environ, ROS_DOMAIN_ID="98", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.physics_node", "--ros-args",
+                          *args], capture_output=True, text=True, env=env, cwd=tmp_path,
+                         timeout=120)
+    assert out.returncode == 2, out.stderr
+    assert said in out.stderr and "Traceback" not in out.stderr
+
+
+def test_the_keeper_stops_cleanly_while_it_waits_for_the_physics_node(tmp_path):
+    """SIGINT while the station keeper waits for the physics node's service (rclpy's handler
+    shuts the context down under the wait): exit 0 and no traceback."""
+    env = dict(os.environ, ROS_DOMAIN_ID="97", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.Popen([sys.executable, "-m", "controllers.nodes.station_keeping_node"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env, cwd=tmp_path)
+    try:
+        lines = []
+        while not any("waiting for the physics node" in line for line in lines):
+            lines.append(proc.stdout.readline())
+            assert lines[-1], "".join(lines)       # not ended before it waits
+        time.sleep(0.5)                            # in the wait
+        proc.send_signal(signal.SIGINT)
+        output, _ = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    output = "".join(lines) + output
+    assert proc.returncode == 0, output
+    assert "Traceback" not in output

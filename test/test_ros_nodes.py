@@ -26,7 +26,7 @@ from controllers.nodes.station_keeping_node import StationKeepingNode
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.graph import DomainLease
 from tethered_net_sim.physics_node import PhysicsNode
-from tethered_net_sim.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns
+from tethered_net_sim.ros_interface import TOPIC_WINCH_COMMAND, stamp_to_ns, status_message
 from tethered_net_sim.scenario import load_scenario, scenario_to_dict
 
 from _ros import ros_context, spinning
@@ -340,7 +340,7 @@ def test_a_stray_command_does_not_displace_the_answer_of_the_tick(ros):
     """In lockstep, once the answer to the awaited tick is in, a command with another stamp
     (a `ros2 topic pub`, a late answer) does not replace it; free-running takes the newest."""
     executor, add = ros
-    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.1,
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.3,
                                        marker_period_s=0.0)))
     tick = 100_000_000
 
@@ -349,13 +349,127 @@ def test_a_stray_command_does_not_displace_the_answer_of_the_tick(ros):
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
         return msg
 
+    for _ in range(200):                                 # sim time 0.2 s
+        physics.run.step_physics()
     physics._awaiting_ns = tick
     physics._on_command(command(0, tick, 1.0))           # the answer to the tick
-    physics._on_command(command(99, 0, 5.0))             # a stray one after it
+    physics._on_command(command(0, 150_000_000, 5.0))    # a stray one after it
     assert physics._command[0] == tick and physics._command[1].rate_rad_s == 1.0
     physics.lockstep = False
-    physics._on_command(command(99, 0, 5.0))
+    physics._on_command(command(0, 150_000_000, 5.0))
     assert physics._command[1].rate_rad_s == 5.0
+
+
+def test_a_rejected_command_does_not_displace_the_answer_of_the_tick(ros):
+    """A bad message with the awaited tick's stamp (a foreign echo of the law's command,
+    `ros2 topic pub` at stamp 0 for the first tick) is rejected and changes nothing: the
+    law's answer stands. A good status is not displaced by a bad one either."""
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.1,
+                                       marker_period_s=0.0)))
+    physics._awaiting_ns = 0
+    physics._on_command(JointState(name=["winch"], velocity=[1.0]))
+    physics._on_command(JointState(name=["winch"], velocity=[math.nan]))
+    assert physics.rejected_commands == 1
+    assert physics._command[0] == 0 and physics._command[1].rate_rad_s == 1.0
+    good = status_message(0, "open_loop", "winch law", "ok",
+                          {"phase": "free_deployment", "closing": False})
+    physics._on_law_status(good)
+    physics._on_law_status(DiagnosticArray())             # no status in it: refused
+    assert physics._law_status[0] == 0 and not isinstance(physics._law_status[1], ValueError)
+
+
+def test_a_command_stamped_ahead_of_sim_time_is_ignored(ros):
+    """Taken, a command stamped 1000 s would outrank every answer of the law up to then in a
+    free-running run; it answers no measurement sent yet, so it is ignored."""
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.1, lockstep=False,
+                                       marker_period_s=0.0)))
+    ahead = JointState(name=["winch"], velocity=[1.0])
+    ahead.header.stamp.sec = 1000
+    physics._on_command(ahead)
+    assert physics._command is None
+    physics._on_command(JointState(name=["winch"], velocity=[2.0]))   # stamp 0: now
+    assert physics._command[1].rate_rad_s == 2.0
+
+
+def test_the_live_parameters_of_the_physics_node_can_be_set(ros):
+    """rclpy stamps a parameter event with the node's own clock: an attribute of ours must
+    not take its place (a `rosgraph_msgs/Clock` there made every accepted change crash)."""
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.1,
+                                       marker_period_s=0.0)))
+    results = physics.set_parameters([Parameter("real_time_factor", value=0.5),
+                                      Parameter("controller_timeout_s", value=2.5),
+                                      Parameter("lockstep", value=False)])
+    assert all(r.successful for r in results)
+    assert (physics.real_time_factor, physics.controller_timeout_s, physics.lockstep) == (
+        0.5, 2.5, False)
+    refused = physics.set_parameters([Parameter("real_time_factor", value=math.nan)])
+    assert not refused[0].successful and physics.real_time_factor == 0.5
+
+
+def test_services_are_answered_during_a_lockstep_run(ros):
+    """A law that answers within a millisecond leaves the physics node no wait in which to
+    serve requests: it serves them between ticks too, here a parameter read while 3 s of
+    sim time run at real time."""
+    from rcl_interfaces.srv import GetParameters
+
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="open_loop", duration_s=3.0,
+                                       real_time_factor=1.0, marker_period_s=0.0)))
+    law = OpenLoopNode(**params(scenario="open_loop"))
+    asker = rclpy.create_node("asker")
+    client = asker.create_client(GetParameters, "/tethered_net_physics/get_parameters")
+    replies = []
+
+    def ask():
+        time.sleep(1.0)                                  # into the run
+        t0 = time.monotonic()
+        future = client.call_async(GetParameters.Request(names=["real_time_factor"]))
+        while not future.done() and time.monotonic() - t0 < 1.5:
+            time.sleep(0.01)
+        replies.append((future.result(), time.monotonic() - t0))
+
+    import threading
+    with spinning(asker):
+        thread = threading.Thread(target=ask)
+        thread.start()
+        run_with_law_in_thread(executor, physics, law)
+        thread.join()
+    asker.destroy_node()
+    reply, wait_s = replies[0]
+    assert reply is not None, "no reply within 1.5 s"
+    assert reply.values[0].double_value == 1.0
+    assert wait_s < 0.5
+
+
+def test_the_law_is_not_held_up_once_the_keeper_is_lost(ros):
+    """With the station keeper gone (never started here), the law's answers to each tick are
+    taken as they come: no tick waits for its measurements to be sent again."""
+    executor, add = ros
+    physics = add(PhysicsNode(**params(scenario="gain_scheduled_station_keeping",
+                                       duration_s=1.0, controller_timeout_s=0.3,
+                                       startup_timeout_s=0.0, marker_period_s=0.0)))
+    law = GainScheduledNode(**params(scenario="gain_scheduled_station_keeping"))
+    t0 = time.monotonic()
+    result = run_with_law_in_thread(executor, physics, law)
+    assert physics._roles["keeper"].lost and not physics._roles["law"].lost
+    assert physics.tick_resends == 0
+    assert all(c.phase != "controller_timeout" for _, c, _ in result.commands)
+    assert time.monotonic() - t0 < 0.3 + 4.0       # the first tick's timeout, and the run
+
+
+def test_a_release_time_between_never_and_zero_is_refused(ros):
+    executor, add = ros
+    with pytest.raises(Exception, match=r"release_s: must be -1 \(never\) or >= 0, got -0.5"):
+        StationKeepingNode(**params(scenario="gain_scheduled_station_keeping",
+                                    release_s=-0.5))
+    keeper = add(StationKeepingNode(**params(scenario="gain_scheduled_station_keeping")))
+    refused = keeper.set_parameters([Parameter("release_s", value=-0.5)])
+    assert not refused[0].successful and "-1 (never)" in refused[0].reason
+    assert keeper.set_parameters([Parameter("release_s", value=-1.0)])[0].successful
+    assert keeper.keeper.config.release_s is None
 
 
 def test_a_bundle_with_a_part_missing_waits_for_it_without_blocking_the_node(ros):

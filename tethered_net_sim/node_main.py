@@ -29,6 +29,7 @@ from typing import Callable
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import uninstall_signal_handlers
@@ -75,14 +76,25 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
              args: list[str] | None = None,
              errors: tuple[type[BaseException], ...] = (StartupError,),
              **init_kwargs) -> int:
-    """``factory()`` makes the node, ``body(node)`` runs it; ``errors`` end it with exit 2."""
-    rclpy.init(args=args, **init_kwargs)
+    """``factory()`` makes the node, ``body(node)`` runs it; ``errors`` end it with exit 2,
+    as do arguments rcl cannot parse and a parameter the node does not have."""
+    try:
+        rclpy.init(args=args, **init_kwargs)
+    except RCLError as err:                 # e.g. -p scenario:= (no value)
+        print(f"error: bad arguments: {err}", file=sys.stderr)
+        return 2
     if hasattr(signal, "SIGUSR1"):
         faulthandler.register(signal.SIGUSR1, all_threads=True)
     node = None
     code = 1                                # what an uncaught exception would give
     try:
         node = factory()
+        unknown = unknown_parameters(node)
+        if unknown:
+            print(f"error: no parameter {', '.join(unknown)} (this node's: "
+                  f"{', '.join(sorted(node.get_parameters_by_prefix('')))})", file=sys.stderr)
+            code = 2
+            return code
         code = body(node) or 0
     except errors as err:
         print(f"error: {err}", file=sys.stderr)
@@ -98,6 +110,16 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
     finally:
         shut_down(node, code)
     return code
+
+
+RCLError = _rclpy.RCLError
+
+
+def unknown_parameters(node: Node) -> list[str]:
+    """The parameters given to the node (``-p NAME:=VALUE``) that it does not declare: rclpy
+    drops them without a word, so a misspelt one would leave the default running."""
+    given = getattr(node, "_parameter_overrides", {})   # rclpy keeps them there
+    return sorted(name for name in given if not node.has_parameter(name))
 
 
 def shut_down(node: Node | None, code: int, timeout_s: float | None = None) -> None:

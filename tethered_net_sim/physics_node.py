@@ -59,6 +59,9 @@ RESEND_S = 0.5          # re-publish a tick's measurements this often while wait
 # gives the executor a turn every SPIN_EVERY_S for everything else.
 POLL_S = 0.0001
 SPIN_EVERY_S = 0.005
+# ... and, between ticks too, at least this often (wall): a law that answers within a
+# millisecond would otherwise leave parameter and service requests unserved all run
+SERVE_EVERY_S = 0.05
 ACK_TIMEOUT_S = 5.0     # wall time the node waits at the end for its readers' acknowledgements
 NODE_NAME = "tethered_net_physics"
 _LIVE = ("lockstep", "real_time_factor", "controller_timeout_s")
@@ -124,7 +127,8 @@ class PhysicsNode(Node):
             scenario = load_scenario(scenario_name)
             self.run = CaptureRun(scenario, duration_s=duration or None)
         except (ScenarioError, TargetModelError, OSError) as err:
-            raise StartupError(f"scenario {scenario_name!r}: {err}") from None
+            raise StartupError(str(err) if isinstance(err, ScenarioError)   # (it names its file)
+                               else f"scenario {scenario_name!r}: {err}") from None
         self.scenario = scenario
         sim = self.run.sim
         self._every = {
@@ -179,7 +183,7 @@ class PhysicsNode(Node):
         self._sensor_msgs = SensorMessages()
         self._pose = PoseStamped(header=self._sensor_msgs.odom.header,
                                  pose=self._sensor_msgs.odom.pose.pose)
-        self._clock = Clock()
+        self._clock_msg = Clock()   # (not _clock: rclpy's Node keeps its clock there)
         self._target_odom = Odometry()
         self._target_odom.header.frame_id = FRAME_WORLD
         self._target_odom.child_frame_id = FRAME_TARGET
@@ -192,6 +196,7 @@ class PhysicsNode(Node):
         self.create_service(SetBool, SERVICE_STATION_KEEPING, self._on_station_keeping)
         self.result: CaptureResult | None = None
         self.rejected_commands = 0
+        self._served_wall = time.monotonic()     # the executor's last turn
         self.published: dict[str, int] = {}      # messages sent, per topic
         self.tick_resends = 0
         # where the stepping loop's wall time went (published.json, the log, the benchmark):
@@ -231,6 +236,16 @@ class PhysicsNode(Node):
         return (self.lockstep and held is not None and held[0] == self._awaiting_ns
                 and ns != self._awaiting_ns)
 
+    def _ahead(self, topic: str, ns: int) -> bool:
+        """A message stamped after the present sim time answers no measurement yet sent:
+        taken, it would hold the place of every answer up to that time."""
+        now_ns = self.run.sim.time_ns
+        if ns <= now_ns:
+            return False
+        self.get_logger().warning(f"{topic} stamped {ns / 1e9:.3f} s, ahead of sim time "
+                                  f"{now_ns / 1e9:.3f} s: ignored", throttle_duration_sec=1.0)
+        return True
+
     def _on_command(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         if self._keeps(self._command, ns):
@@ -238,28 +253,39 @@ class PhysicsNode(Node):
                                       "waiting for another tick: ignored",
                                       throttle_duration_sec=1.0)
             return
+        if self._ahead(TOPIC_WINCH_COMMAND, ns):
+            return
         try:
-            self._command = (ns, parse_command(msg))
+            parsed = parse_command(msg)
         except CommandError as err:
-            self._command = (ns, err)
             self.rejected_commands += 1
-            self.get_logger().warning(f"{TOPIC_WINCH_COMMAND} rejected: {err}")
+            self.get_logger().warning(f"{TOPIC_WINCH_COMMAND} rejected: {err}",
+                                      throttle_duration_sec=1.0)
+            held = self._command
+            if held is not None and held[0] == ns and not isinstance(held[1], CommandError):
+                return      # a rejected message changes nothing: the tick's answer stands
+            parsed = err
+        self._command = (ns, parsed)
         self._answered("law", ns)
 
     def _on_law_status(self, msg: DiagnosticArray) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if self._keeps(self._law_status, ns):
+        if self._keeps(self._law_status, ns) or self._ahead(TOPIC_LAW_STATUS, ns):
             return
         try:
-            self._law_status = (ns, parse_law_status(msg))
+            status = parse_law_status(msg)
         except ValueError as err:
-            self._law_status = (ns, err)
-            self.get_logger().warning(str(err))
+            self.get_logger().warning(str(err), throttle_duration_sec=1.0)
+            held = self._law_status
+            if held is not None and held[0] == ns and not isinstance(held[1], ValueError):
+                return      # as for a command: the tick's good status stands
+            status = err
+        self._law_status = (ns, status)
         self._answered("law", ns)
 
     def _on_keeper_status(self, msg: DiagnosticArray) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if self._keeps(self._keeper_status, ns):
+        if self._keeps(self._keeper_status, ns) or self._ahead(TOPIC_KEEPER_STATUS, ns):
             return
         self._keeper_status = (ns, status_values(msg))
         self._answered("keeper", ns)
@@ -315,8 +341,8 @@ class PhysicsNode(Node):
         self._publish(TOPIC_TF, TFMessage(transforms=[chaser, target]))
 
     def _publish_clock(self, ns: int) -> None:
-        set_time(self._clock.clock, ns)
-        self._publish(TOPIC_CLOCK, self._clock)
+        set_time(self._clock_msg.clock, ns)
+        self._publish(TOPIC_CLOCK, self._clock_msg)
 
     def _publish_truth(self, ns: int) -> None:
         self._publish(TOPIC_TRUTH_METRICS, self._truth_status.fill(ns, self.run.last_sample()))
@@ -469,14 +495,20 @@ class PhysicsNode(Node):
     def _await_answers(self, executor, ns: int, law_due: bool, keeper_due: bool) -> None:
         waiting = [r for r in self._due_roles(ns, law_due, keeper_due)
                    if not self._roles[r].lost]
+        # set first: what comes in from here on is measured against this tick (an answer to
+        # it is kept, a stray or late one does not displace it)
+        self._awaiting_ns = ns
         if any(r.lost for r in self._roles.values()):
             # take what a lost controller sent meanwhile: an answer makes it rejoin
             for _ in range(8):
                 executor.spin_once(timeout_sec=0.0)
+            self._served_wall = time.monotonic()
+        elif time.monotonic() - self._served_wall >= SERVE_EVERY_S:
+            executor.spin_once(timeout_sec=0.0)     # parameters, the service, between ticks
+            self._served_wall = time.monotonic()
         start = time.monotonic()
         resend = start + RESEND_S
         spun = start
-        self._awaiting_ns = ns
         while waiting and self.context.ok():
             waiting = [r for r in waiting if not self._has_answer(r, ns)]
             if not waiting:
@@ -502,7 +534,7 @@ class PhysicsNode(Node):
             if now - spun >= SPIN_EVERY_S:
                 # the executor for the rest (parameters, the station-keeping service)
                 executor.spin_once(timeout_sec=0.0)
-                spun = now
+                spun = self._served_wall = now
             else:
                 time.sleep(POLL_S)
 
@@ -592,10 +624,14 @@ def run_physics(node: PhysicsNode, executor) -> int:
     warm_kernels(node.scenario)     # while discovery matches the controllers
     node.wait_for_controllers(executor)
     try:
-        node.run_to_end(executor)
+        result = node.run_to_end(executor)
     except SimulationError as err:
         node.get_logger().error(f"the run stopped: {err}")
         return 1
+    if result is None:      # SIGINT or SIGTERM: say so, a wrapper sees only the exit code
+        node.get_logger().warning(
+            f"interrupted at t = {node.run.sim.time_s:.3f} s of {node.run.duration_s:g} s: "
+            "the run is not complete and no outputs were written")
     return 0
 
 

@@ -72,7 +72,8 @@ def load_scenario_param(node: Node, default: str):
     try:
         scenario = load_scenario(name)
     except (ScenarioError, OSError) as err:
-        raise StartupError(f"scenario {name!r}: {err}") from None
+        raise StartupError(str(err) if isinstance(err, ScenarioError)   # (it names its file)
+                               else f"scenario {name!r}: {err}") from None
     if scenario.control is None:
         raise StartupError(f"scenario {name!r} has no control section")
     return scenario

@@ -10,12 +10,13 @@ at the same step as the headless runner does.
 from __future__ import annotations
 
 import dataclasses
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from std_srvs.srv import SetBool
 
-from tethered_net_sim.node_main import StartupError, run_node, spin
+from tethered_net_sim.node_main import RCLError, StartupError, run_node, spin
 from tethered_net_sim.ros_interface import (KEEPER_TOPICS, QOS_RELIABLE,
                                             SERVICE_STATION_KEEPING, TOPIC_KEEPER_STATUS,
                                             chaser_measurement_from_odom, period_ns,
@@ -69,7 +70,9 @@ class StationKeepingNode(MeasurementNode):
             changes["trigger_drop_m"] = float(values["trigger_drop_m"])
         if "release_s" in values:
             r = float(values["release_s"])
-            changes["release_s"] = None if r < 0.0 else r
+            if r < 0.0 and r != -1.0:
+                raise ControllerConfigError("release_s", f"must be -1 (never) or >= 0, got {r}")
+            changes["release_s"] = None if r == -1.0 else r
         return dataclasses.replace(config, **changes)
 
     def _on_set(self, params) -> SetParametersResult:
@@ -84,10 +87,23 @@ class StationKeepingNode(MeasurementNode):
         return SetParametersResult(successful=True)
 
     def wait_for_physics(self, timeout_s: float = 60.0) -> None:
-        """Listen only once the service is there: the first hold must not be lost."""
-        if not self._client.wait_for_service(timeout_sec=timeout_s):
-            raise StartupError(f"no {SERVICE_STATION_KEEPING} service after {timeout_s} s "
-                               "(is the physics node running, on this ROS_DOMAIN_ID?)")
+        """Listen only once the service is there: the first hold must not be lost. A SIGINT
+        meanwhile (rclpy's handler shuts the context down) is a clean stop."""
+        self.get_logger().info(f"waiting for the physics node's {SERVICE_STATION_KEEPING} "
+                               "service")
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                if self._client.wait_for_service(timeout_sec=0.2):
+                    break
+            except RCLError:
+                if self.context.ok():
+                    raise
+            if not self.context.ok():
+                raise KeyboardInterrupt
+            if time.monotonic() > deadline:
+                raise StartupError(f"no {SERVICE_STATION_KEEPING} service after {timeout_s} s "
+                                   "(is the physics node running, on this ROS_DOMAIN_ID?)")
         self.start_listening()
 
     def on_tick(self, ns: int, m) -> None:
