@@ -486,20 +486,22 @@ def test_run_graph_names_the_nodes_whose_shutdown_was_cut_off(tmp_path):
     assert cut_shutdowns(tmp_path, ["physics", "winch_law", "no_log"]) == ["winch_law"]
 
 
-@pytest.mark.parametrize("args, said", [
-    (["-p", "duraton_s:=3.0"], "error: no parameter duraton_s (this node's: "),
-    (["-p", "scenario:="], "error: bad arguments: "),
+@pytest.mark.parametrize("module, args, said", [
+    ("physics_node", ["-p", "duraton_s:=3.0"], "error: no parameter duraton_s (this node's: "),
+    ("physics_node", ["-p", "scenario:="], "error: bad arguments: "),
+    ("recorder_node", ["-p", "outptu:=x.mcap"], "error: no parameter outptu (this node's: "),
 ])
-def test_a_node_refuses_arguments_it_would_drop_or_cannot_parse(tmp_path, args, said):
+def test_a_node_refuses_arguments_it_would_drop_or_cannot_parse(tmp_path, module, args, said):
     """rclpy drops a parameter the node does not declare: a misspelt one would run the
     default scenario without a word. rcl cannot parse an override without a value. Both end
-    with one line and exit 2, before any stepping."""
+    with one line and exit 2, before any stepping, and the recorder leaves no file."""
     env = dict(os.environ, ROS_DOMAIN_ID="98", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.physics_node", "--ros-args",
+    out = subprocess.run([sys.executable, "-m", f"tethered_net_sim.{module}", "--ros-args",
                           *args], capture_output=True, text=True, env=env, cwd=tmp_path,
                          timeout=120)
     assert out.returncode == 2, out.stderr
     assert said in out.stderr and "Traceback" not in out.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_the_keeper_stops_cleanly_while_it_waits_for_the_physics_node(tmp_path):
