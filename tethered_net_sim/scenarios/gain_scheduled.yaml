@@ -30,7 +30,7 @@ tether:                         # tether(s) from winch to net (Table 3.1)
   radius_m: 0.002               # [m] tether radius r_t (also its contact capsule radius)
   youngs_modulus_pa: 70.0e+9    # [Pa] Young's modulus of the tether
   # [kg/m^3] density of the tether: NOT Table 3.1's 1390. The thesis' own mass ratio
-  # M_CM/M_total = 0.7 (section 3.3, with M_CM = 3 kg, M_net = 1.12 kg) leaves 0.166 kg for the
+  # M_CM/M_total = 0.7 (section 3.3; M_CM = 3 kg, M_net = 1.12 kg with the corner threads) leaves 0.166 kg for the
   # 88 m of perimeter tether: 1.88 g/m, i.e. 149.8 kg/m^3 at r_t = 2 mm (Table 3.1's values
   # give 17.5 g/m, and with them the net reaches the target only at 23-24 s: docs/capture.md).
   density_kg_m3: 149.8
