@@ -543,3 +543,20 @@ def test_a_run_that_stops_is_logged_in_one_line_and_exits_with_1(ros, capfd):
     assert "the run stopped: t = 0.100 s: the tether particle pool is exhausted" in err
     assert "Traceback" not in err
 
+
+
+def test_a_second_clock_source_on_the_domain_is_warned_of(ros):
+    """Two physics nodes on one domain: each sees the other's /clock and says so."""
+    executor, add = ros
+    first = add(PhysicsNode(**params(scenario="open_loop", duration_s=0.1,
+                                     marker_period_s=0.0)))
+    assert first.check_clock_sources() == 0
+    second = rclpy.create_node("second_clock")
+    second.create_publisher(Clock, "/clock", 10)
+    first._clock_checked_wall = 0.0
+    end = time.monotonic() + 5.0
+    while first.check_clock_sources() == 0 and time.monotonic() < end:
+        first._clock_checked_wall = 0.0
+        drain(executor, 0.05)
+    assert first.other_clock_sources == 1
+    second.destroy_node()

@@ -197,6 +197,8 @@ class PhysicsNode(Node):
         self.result: CaptureResult | None = None
         self.rejected_commands = 0
         self._served_wall = time.monotonic()     # the executor's last turn
+        self._clock_checked_wall = 0.0
+        self.other_clock_sources = 0             # other /clock publishers seen (warned once)
         self.published: dict[str, int] = {}      # messages sent, per topic
         self.tick_resends = 0
         # where the stepping loop's wall time went (published.json, the log, the benchmark):
@@ -434,6 +436,7 @@ class PhysicsNode(Node):
                 else:
                     for _ in range(8):
                         executor.spin_once(timeout_sec=0.0)
+                    self.check_clock_sources()
                 self._apply_answers(ns, law_due, keeper_due)
                 run.record_tick()
             t0 = clock()
@@ -506,6 +509,7 @@ class PhysicsNode(Node):
         elif time.monotonic() - self._served_wall >= SERVE_EVERY_S:
             executor.spin_once(timeout_sec=0.0)     # parameters, the service, between ticks
             self._served_wall = time.monotonic()
+            self.check_clock_sources()
         start = time.monotonic()
         resend = start + RESEND_S
         spun = start
@@ -537,6 +541,23 @@ class PhysicsNode(Node):
                 spun = self._served_wall = now
             else:
                 time.sleep(POLL_S)
+
+    def check_clock_sources(self) -> int:
+        """Warn (once) when another node publishes /clock on this domain: a second physics
+        node or a player. The controllers would then see sim time jump back and forth, and a
+        law resets on each jump. Looked at once a second (wall)."""
+        now = time.monotonic()
+        if now - self._clock_checked_wall < 1.0:
+            return self.other_clock_sources
+        self._clock_checked_wall = now
+        others = self.count_publishers(TOPIC_CLOCK) - 1
+        if others > self.other_clock_sources:
+            self.get_logger().warning(
+                f"{others} other node(s) publish {TOPIC_CLOCK} on this ROS domain (a second "
+                "physics node, a player?): the controllers see both sim times; give each "
+                "graph its own ROS_DOMAIN_ID")
+        self.other_clock_sources = max(others, self.other_clock_sources)
+        return self.other_clock_sources
 
     def _take_answers(self) -> bool:
         """Take the answers already here, without an executor cycle (~0.3 ms) each; True if
