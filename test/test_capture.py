@@ -417,6 +417,9 @@ def test_capture_cli_bad_input(tmp_path, capsys):
     assert main(["capture", "free", "--set", "contact.stiffness_n_m=-1", "--out",
                  str(tmp_path), "--quiet"]) == 2
     assert "contact.stiffness_n_m" in capsys.readouterr().err
+    assert main(["capture", "double", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "tnet: error: double: target: a capture scenario needs a target section" in \
+        capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["capture", "free", "--snapshots", "a,b"])
 

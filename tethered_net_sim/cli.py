@@ -307,6 +307,11 @@ def cmd_capture(args: argparse.Namespace) -> int:
     _check_jobs(args, len(names))
     _check_plain_options(args)
     scenarios = [load_scenario(name, overrides) for name in names]
+    for name, scenario in zip(names, scenarios):
+        for section in ("target", "control"):
+            if getattr(scenario, section) is None:
+                raise ScenarioError(f"a capture scenario needs a {section} section ('tnet "
+                                    "deploy' runs deployments)", section, source=name)
     _warn_tether_stability(scenarios)
     out_dir = _output_dir(args.out)
     if args.ensemble is not None:
