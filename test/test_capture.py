@@ -693,3 +693,33 @@ def test_a_ring_reeled_up_to_the_drum_is_an_event_and_a_figure():
     assert len(at) == 1 and 2.0 < at[0] < 4.0
     assert r.figures()["ring_at_drum_s"] == at[0]
     assert np.nanmin(r.series["ring_at_drum_s"]) == at[0]
+
+
+def test_a_capture_stopped_with_ctrl_c_keeps_the_run_so_far(tmp_path, capsys, monkeypatch):
+    """A long run stopped early is not lost: `tnet capture` writes the series, commands and
+    a capture.json (with `interrupted_at_s`) of what ran, then exits as interrupted (130).
+    The partial series equals the same run's first part."""
+    import tethered_net_sim.cli as cli
+
+    def stop_at_half_a_second(self, t_s, total_s):
+        if t_s >= 0.5:
+            raise KeyboardInterrupt
+    monkeypatch.setattr(cli._Progress, "__call__", stop_at_half_a_second)
+    assert main(["capture", "pd", "--duration", "2", "--out", str(tmp_path)]) == 130
+    err = capsys.readouterr().err
+    assert "tnet: pd: interrupted at t = 0.5" in err and "Traceback" not in err
+    report = json.loads((tmp_path / "pd" / "capture.json").read_text())
+    assert 0.5 <= report["interrupted_at_s"] < 0.6
+    series = np.genfromtxt(tmp_path / "pd" / "series.csv", delimiter=",", names=True)
+    full = run_capture(load_scenario("pd"), duration_s=0.5)
+    n = len(series["time_s"])
+    assert report["interrupted_at_s"] - 0.05 <= series["time_s"][-1] <= report["interrupted_at_s"]
+    assert report["duration_s"] == series["time_s"][-1]
+    for key in ("time_s", "mouth_area_ratio", "tether_length_max_m"):   # (as the CSV writes them)
+        np.testing.assert_allclose(series[key], full.series[key][:n], rtol=1e-9, atol=1e-12)
+    assert (tmp_path / "pd" / "commands.csv").stat().st_size > 0
+    # without keep_partial (a worker, a library call) Ctrl-C is Ctrl-C
+    with pytest.raises(KeyboardInterrupt) as info:
+        run_capture(load_scenario("pd"), duration_s=1.0,
+                    progress=lambda t, total: stop_at_half_a_second(None, t, total))
+    assert type(info.value) is KeyboardInterrupt

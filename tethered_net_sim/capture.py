@@ -77,6 +77,7 @@ class CaptureResult:
     thread_nodes: np.ndarray | None = None
     final_state_digest: str = ""                    # Simulation.state_digest() at the end
     substep_counts: tuple[int, ...] = ()            # steps taken at 0, 1, 2, ... substeps
+    interrupted_at_s: float | None = None           # sim time of a Ctrl-C: a partial run
 
     def figures(self) -> dict[str, float | None]:
         """Key figures a controls engineer compares with the thesis."""
@@ -556,28 +557,46 @@ class CaptureRun:
         self.close()
 
 
+class CaptureInterrupted(KeyboardInterrupt):
+    """Ctrl-C during `run_capture(..., keep_partial=True)`: ``result`` is the run so far,
+    its verdicts and figures read off the samples up to ``result.interrupted_at_s``."""
+
+    def __init__(self, result: CaptureResult):
+        super().__init__(f"interrupted at t = {result.interrupted_at_s:.3f} s")
+        self.result = result
+
+
 def run_capture(scenario: Scenario, *, duration_s: float | None = None,
-                snapshot_times_s: tuple[float, ...] = (), progress: Progress | None = None
-                ) -> CaptureResult:
-    """Run a capture scenario headless with its control law; deterministic."""
+                snapshot_times_s: tuple[float, ...] = (), progress: Progress | None = None,
+                keep_partial: bool = False) -> CaptureResult:
+    """Run a capture scenario headless with its control law; deterministic. With
+    ``keep_partial`` a Ctrl-C raises `CaptureInterrupted` with the run so far, so that a
+    long run stopped early is not lost."""
     with CaptureRun(scenario, duration_s=duration_s, snapshot_times_s=snapshot_times_s) as run:
         law = make_law(scenario.control, run.sim.winch_radius_m)
         keeper = make_station_keeping(scenario.control)
         progress_every = max(1, run.n_steps // 100)
-        while True:
-            law_due, keeper_due = run.law_due, run.keeper_due
-            if law_due or keeper_due:
-                m = run.measure()
-                if law_due:
-                    command = law.update(m)
-                    run.apply_command(command, law.state().get("stage"))
-                if keeper_due:
-                    run.set_hold(keeper.update(m))
-                run.record_tick()
-            if not run.advance():
-                break
-            if progress is not None and run.step_index % progress_every == 0:
-                progress(run.sim.time_s, run.duration_s)
+        try:
+            while True:
+                law_due, keeper_due = run.law_due, run.keeper_due
+                if law_due or keeper_due:
+                    m = run.measure()
+                    if law_due:
+                        command = law.update(m)
+                        run.apply_command(command, law.state().get("stage"))
+                    if keeper_due:
+                        run.set_hold(keeper.update(m))
+                    run.record_tick()
+                if not run.advance():
+                    break
+                if progress is not None and run.step_index % progress_every == 0:
+                    progress(run.sim.time_s, run.duration_s)
+        except KeyboardInterrupt:
+            if not keep_partial:
+                raise
+            result = run.result()
+            result.interrupted_at_s = run.sim.time_s
+            raise CaptureInterrupted(result) from None
         return run.result()
 
 

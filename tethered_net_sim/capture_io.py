@@ -34,14 +34,17 @@ def write_commands_csv(commands, path: Path) -> Path:
 
 def capture_report(result: CaptureResult) -> dict:
     """What capture.json holds (and `tnet capture --json` prints per scenario)."""
-    return {"scenario": result.scenario.name,
-            "duration_s": result.series["time_s"][-1].item(),
-            "verdicts": result.verdicts.to_dict(),
-            "figures": result.figures(),
-            "events": [[t, label] for t, label in result.events],
-            "control_ticks": len(result.commands),
-            "final_state_digest": result.final_state_digest,
-            "wall_time_s": result.wall_time_s}
+    report = {"scenario": result.scenario.name,
+              "duration_s": result.series["time_s"][-1].item(),
+              "verdicts": result.verdicts.to_dict(),
+              "figures": result.figures(),
+              "events": [[t, label] for t, label in result.events],
+              "control_ticks": len(result.commands),
+              "final_state_digest": result.final_state_digest,
+              "wall_time_s": result.wall_time_s}
+    if result.interrupted_at_s is not None:     # a partial run says so, and where it stopped
+        report["interrupted_at_s"] = result.interrupted_at_s
+    return report
 
 
 def write_capture_outputs(result: CaptureResult, run_dir: Path, plots: bool = True) -> list[Path]:

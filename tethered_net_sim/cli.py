@@ -293,10 +293,22 @@ def _capture_one(job: tuple) -> tuple[dict, dict]:
     from .capture import run_capture
     from .capture_io import capture_report, write_capture_outputs
 
-    scenario, out_dir, snapshots, plots, progress_on = job
-    with _target_errors():
-        result = run_capture(scenario, snapshot_times_s=snapshots,
-                             progress=_Progress(scenario.name, enabled=progress_on))
+    from .capture import CaptureInterrupted
+
+    scenario, out_dir, snapshots, plots, progress_on, keep_partial = job
+    try:
+        with _target_errors():
+            result = run_capture(scenario, snapshot_times_s=snapshots,
+                                 progress=_Progress(scenario.name, enabled=progress_on),
+                                 keep_partial=keep_partial)
+    except CaptureInterrupted as stop:     # what ran is written, then the interrupt goes on
+        part = stop.result
+        write_capture_outputs(part, out_dir / scenario.name, plots=False)
+        print(f"tnet: {scenario.name}: interrupted at t = {part.interrupted_at_s:.3f} s of "
+              f"{scenario.simulation.duration_s:g} s; the run so far (series, commands, "
+              f"verdicts on it) is in {out_dir / scenario.name}/, capture.json saying "
+              "interrupted_at_s", file=sys.stderr)
+        raise KeyboardInterrupt from None
     write_capture_outputs(result, out_dir / scenario.name, plots=plots)
     return capture_report(result), result.series
 
@@ -322,7 +334,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     progress_on = not args.quiet and args.jobs == 1
     snapshots = DEFAULT_SNAPSHOTS_S if args.snapshots is None else args.snapshots
     done = _each(args.jobs, _capture_one, [(scenario, out_dir, snapshots,
-                                            not args.no_plots, progress_on)
+                                            not args.no_plots, progress_on, args.jobs == 1)
                                            for scenario in scenarios],
                  [sc.name for sc in scenarios], args.quiet)
     summary, series = {}, {}
