@@ -524,3 +524,33 @@ def test_the_keeper_stops_cleanly_while_it_waits_for_the_physics_node(tmp_path):
     output = "".join(lines) + output
     assert proc.returncode == 0, output
     assert "Traceback" not in output
+
+
+def test_a_physics_node_stopped_by_sigint_keeps_the_run_so_far(tmp_path):
+    """SIGINT mid-run (free-running, paced at real time, no controllers): exit 0, and the
+    output folder has the run so far, its capture.json saying where it stopped."""
+    env = dict(os.environ, ROS_DOMAIN_ID="96", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tethered_net_sim.physics_node", "--ros-args",
+         "-p", "scenario:=pd", "-p", "duration_s:=30.0", "-p", "lockstep:=false",
+         "-p", "real_time_factor:=1.0", "-p", "startup_timeout_s:=0.0",
+         "-p", "controller_timeout_s:=100.0", "-p", f"output_dir:={out}"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
+    try:
+        lines = []
+        while not any("starting anyway" in line for line in lines):
+            lines.append(proc.stdout.readline())
+            assert lines[-1], "".join(lines)
+        time.sleep(1.5)                            # about 1.5 s of sim time
+        proc.send_signal(signal.SIGINT)
+        output, _ = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    output = "".join(lines) + output
+    assert proc.returncode == 0, output
+    assert "interrupted at t = " in output and "the run so far is in" in output
+    report = json.loads((out / "capture.json").read_text())
+    assert 0.5 < report["interrupted_at_s"] < 30.0
+    assert report["duration_s"] <= report["interrupted_at_s"]
+    assert (out / "series.csv").stat().st_size > 0 and (out / "commands.csv").exists()

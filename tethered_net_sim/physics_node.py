@@ -403,65 +403,75 @@ class PhysicsNode(Node):
         loop0 = clock()
         # wall time spent on: physics steps, awaiting answers, sampling, sending messages
         steps_s = awaiting_s = sampling_s = messages_s = 0.0
-        while True:
-            k = sim.step_count
-            ns = sim.time_ns
-            law_due, keeper_due = run.law_due, run.keeper_due
-            tick = law_due or keeper_due
-            t0 = clock()
-            if tick or k % every["sensor"] == 0:
-                if not self.context.ok():   # (asked here, not every step: it costs 8 us)
-                    break
-                self._publish_sensors(ns)
-                self._publish_clock(ns)
-            elif every["clock"] and k % every["clock"] == 0:
-                self._publish_clock(ns)
-            markers_due = self._markers is not None and k % every["marker"] == 0
-            t1 = clock()
-            messages_s += t1 - t0
-            if tick:
-                if self.lockstep:
-                    # what does not depend on the answers, done while the controllers work
-                    if markers_due:
-                        self._publish(TOPIC_MARKERS, self._markers.build(ns))
-                        markers_due = False
-                    t2 = clock()
-                    run.prepare_outputs()
-                    t3 = clock()
-                    self._await_answers(executor, ns, law_due, keeper_due)
-                    t4 = clock()
-                    messages_s += t2 - t1
-                    sampling_s += t3 - t2
-                    awaiting_s += t4 - t3
-                else:
-                    for _ in range(8):
-                        executor.spin_once(timeout_sec=0.0)
-                    self.check_clock_sources()
-                self._apply_answers(ns, law_due, keeper_due)
-                run.record_tick()
-            t0 = clock()
-            sampled = run.record_outputs()
-            t1 = clock()
-            sampling_s += t1 - t0
-            if sampled:
-                self._publish_truth(ns)
-            if markers_due:
-                self._publish(TOPIC_MARKERS, self._markers.build(ns))
-            t0 = clock()
-            messages_s += t0 - t1
-            if self.real_time_factor > 0.0 and k % every["sensor"] == 0:
-                ahead = wall0 + sim.time_s / self.real_time_factor - time.monotonic()
-                if ahead > 0.0:
-                    time.sleep(ahead)
+        interrupted = False
+        try:
+            while True:
+                k = sim.step_count
+                ns = sim.time_ns
+                law_due, keeper_due = run.law_due, run.keeper_due
+                tick = law_due or keeper_due
                 t0 = clock()
-            stepped = run.step_physics()
-            steps_s += clock() - t0
-            if not stepped:
-                break
+                if tick or k % every["sensor"] == 0:
+                    if not self.context.ok():   # (asked here, not every step: it costs 8 us)
+                        break
+                    self._publish_sensors(ns)
+                    self._publish_clock(ns)
+                elif every["clock"] and k % every["clock"] == 0:
+                    self._publish_clock(ns)
+                markers_due = self._markers is not None and k % every["marker"] == 0
+                t1 = clock()
+                messages_s += t1 - t0
+                if tick:
+                    if self.lockstep:
+                        # what does not depend on the answers, done while the controllers work
+                        if markers_due:
+                            self._publish(TOPIC_MARKERS, self._markers.build(ns))
+                            markers_due = False
+                        t2 = clock()
+                        run.prepare_outputs()
+                        t3 = clock()
+                        self._await_answers(executor, ns, law_due, keeper_due)
+                        t4 = clock()
+                        messages_s += t2 - t1
+                        sampling_s += t3 - t2
+                        awaiting_s += t4 - t3
+                    else:
+                        for _ in range(8):
+                            executor.spin_once(timeout_sec=0.0)
+                        self.check_clock_sources()
+                    self._apply_answers(ns, law_due, keeper_due)
+                    run.record_tick()
+                t0 = clock()
+                sampled = run.record_outputs()
+                t1 = clock()
+                sampling_s += t1 - t0
+                if sampled:
+                    self._publish_truth(ns)
+                if markers_due:
+                    self._publish(TOPIC_MARKERS, self._markers.build(ns))
+                t0 = clock()
+                messages_s += t0 - t1
+                if self.real_time_factor > 0.0 and k % every["sensor"] == 0:
+                    ahead = wall0 + sim.time_s / self.real_time_factor - time.monotonic()
+                    if ahead > 0.0:
+                        time.sleep(ahead)
+                    t0 = clock()
+                stepped = run.step_physics()
+                steps_s += clock() - t0
+                if not stepped:
+                    break
+        except KeyboardInterrupt:     # a signal raised in a sleep (pacing) or a wait
+            interrupted = True
         self.wall_s = {"loop": clock() - loop0, "physics_steps": steps_s,
                        "awaiting_controllers": awaiting_s, "sampling": sampling_s,
                        "messages": messages_s}
-        if not self.context.ok():
+        if interrupted or not self.context.ok():
+            if self.output_dir:     # stopped by a signal: what ran is kept, as tnet capture does
+                from .capture_io import write_capture_outputs
+
+                part = run.result()
+                part.interrupted_at_s = sim.time_s
+                write_capture_outputs(part, Path(self.output_dir), plots=False)
             return None
         self.result = run.result()
         self._publish_verdicts(self.result)
@@ -650,9 +660,11 @@ def run_physics(node: PhysicsNode, executor) -> int:
         node.get_logger().error(f"the run stopped: {err}")
         return 1
     if result is None:      # SIGINT or SIGTERM: say so, a wrapper sees only the exit code
+        kept = (f"the run so far is in {node.output_dir}/ (series.csv, commands.csv, "
+                "capture.json with interrupted_at_s)" if node.output_dir else "no outputs")
         node.get_logger().warning(
             f"interrupted at t = {node.run.sim.time_s:.3f} s of {node.run.duration_s:g} s: "
-            "the run is not complete and no outputs were written")
+            f"the run is not complete; {kept}")
     return 0
 
 
