@@ -504,51 +504,46 @@ def test_a_node_refuses_arguments_it_would_drop_or_cannot_parse(tmp_path, module
     assert list(tmp_path.iterdir()) == []
 
 
+def _sigint_after(argv: list[str], said: str, after_s: float, domain_id: str,
+                  cwd: Path) -> tuple[int, str]:
+    """Start ``argv``, wait until its output has ``said``, then ``after_s`` more, send SIGINT;
+    its exit code and whole output."""
+    env = dict(os.environ, ROS_DOMAIN_ID=domain_id, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.Popen([sys.executable, *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=env, cwd=cwd)
+    try:
+        lines = []
+        while not any(said in line for line in lines):
+            lines.append(proc.stdout.readline())
+            assert lines[-1], "".join(lines)       # not ended before it says so
+        time.sleep(after_s)
+        proc.send_signal(signal.SIGINT)
+        output, _ = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    return proc.returncode, "".join(lines) + output
+
+
 def test_the_keeper_stops_cleanly_while_it_waits_for_the_physics_node(tmp_path):
     """SIGINT while the station keeper waits for the physics node's service (rclpy's handler
     shuts the context down under the wait): exit 0 and no traceback."""
-    env = dict(os.environ, ROS_DOMAIN_ID="97", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    proc = subprocess.Popen([sys.executable, "-m", "controllers.nodes.station_keeping_node"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=env, cwd=tmp_path)
-    try:
-        lines = []
-        while not any("waiting for the physics node" in line for line in lines):
-            lines.append(proc.stdout.readline())
-            assert lines[-1], "".join(lines)       # not ended before it waits
-        time.sleep(0.5)                            # in the wait
-        proc.send_signal(signal.SIGINT)
-        output, _ = proc.communicate(timeout=20)
-    finally:
-        proc.kill()
-    output = "".join(lines) + output
-    assert proc.returncode == 0, output
+    code, output = _sigint_after(["-m", "controllers.nodes.station_keeping_node"],
+                                 "waiting for the physics node", 0.5, "97", tmp_path)
+    assert code == 0, output
     assert "Traceback" not in output
 
 
 def test_a_physics_node_stopped_by_sigint_keeps_the_run_so_far(tmp_path):
     """SIGINT mid-run (free-running, paced at real time, no controllers): exit 0, and the
     output folder has the run so far, its capture.json saying where it stopped."""
-    env = dict(os.environ, ROS_DOMAIN_ID="96", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     out = tmp_path / "out"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tethered_net_sim.physics_node", "--ros-args",
+    code, output = _sigint_after(
+        ["-m", "tethered_net_sim.physics_node", "--ros-args",
          "-p", "scenario:=pd", "-p", "duration_s:=30.0", "-p", "lockstep:=false",
          "-p", "real_time_factor:=1.0", "-p", "startup_timeout_s:=0.0",
          "-p", "controller_timeout_s:=100.0", "-p", f"output_dir:={out}"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
-    try:
-        lines = []
-        while not any("starting anyway" in line for line in lines):
-            lines.append(proc.stdout.readline())
-            assert lines[-1], "".join(lines)
-        time.sleep(1.5)                            # about 1.5 s of sim time
-        proc.send_signal(signal.SIGINT)
-        output, _ = proc.communicate(timeout=30)
-    finally:
-        proc.kill()
-    output = "".join(lines) + output
-    assert proc.returncode == 0, output
+        "starting anyway", 1.5, "96", tmp_path)    # then about 1.5 s of sim time
+    assert code == 0, output
     assert "interrupted at t = " in output and "the run so far is in" in output
     report = json.loads((out / "capture.json").read_text())
     assert 0.5 < report["interrupted_at_s"] < 30.0

@@ -89,10 +89,9 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
     code = 1                                # what an uncaught exception would give
     try:
         node = factory()
-        unknown = unknown_parameters(node)
-        if unknown:
-            print(f"error: no parameter {', '.join(unknown)} (this node's: "
-                  f"{', '.join(sorted(node.get_parameters_by_prefix('')))})", file=sys.stderr)
+        unknown = unknown_parameters_error(node)
+        if unknown is not None:
+            print(f"error: {unknown}", file=sys.stderr)
             code = 2
             return code
         code = body(node) or 0
@@ -115,11 +114,16 @@ def run_node(factory: Callable[[], Node], body: Callable[[Node], int | None] = s
 RCLError = _rclpy.RCLError
 
 
-def unknown_parameters(node: Node) -> list[str]:
-    """The parameters given to the node (``-p NAME:=VALUE``) that it does not declare: rclpy
-    drops them without a word, so a misspelt one would leave the default running."""
+def unknown_parameters_error(node: Node) -> str | None:
+    """What is wrong with the parameters given to the node (``-p NAME:=VALUE``) that it does
+    not declare, or None: rclpy drops them without a word, so a misspelt one would leave the
+    default running."""
     given = getattr(node, "_parameter_overrides", {})   # rclpy keeps them there
-    return sorted(name for name in given if not node.has_parameter(name))
+    unknown = sorted(name for name in given if not node.has_parameter(name))
+    if not unknown:
+        return None
+    return (f"no parameter {', '.join(unknown)} (this node's: "
+            f"{', '.join(sorted(node.get_parameters_by_prefix('')))})")
 
 
 def shut_down(node: Node | None, code: int, timeout_s: float | None = None) -> None:

@@ -238,6 +238,12 @@ class PhysicsNode(Node):
         return (self.lockstep and held is not None and held[0] == self._awaiting_ns
                 and ns != self._awaiting_ns)
 
+    @staticmethod
+    def _stands(held: tuple | None, ns: int, error: type[Exception]) -> bool:
+        """Whether ``held`` is a good answer (not an ``error``) stamped ``ns``, which a bad
+        message of the same stamp must not displace."""
+        return held is not None and held[0] == ns and not isinstance(held[1], error)
+
     def _ahead(self, topic: str, ns: int) -> bool:
         """A message stamped after the present sim time answers no measurement yet sent:
         taken, it would hold the place of every answer up to that time."""
@@ -263,8 +269,7 @@ class PhysicsNode(Node):
             self.rejected_commands += 1
             self.get_logger().warning(f"{TOPIC_WINCH_COMMAND} rejected: {err}",
                                       throttle_duration_sec=1.0)
-            held = self._command
-            if held is not None and held[0] == ns and not isinstance(held[1], CommandError):
+            if self._stands(self._command, ns, CommandError):
                 return      # a rejected message changes nothing: the tick's answer stands
             parsed = err
         self._command = (ns, parsed)
@@ -278,8 +283,7 @@ class PhysicsNode(Node):
             status = parse_law_status(msg)
         except ValueError as err:
             self.get_logger().warning(str(err), throttle_duration_sec=1.0)
-            held = self._law_status
-            if held is not None and held[0] == ns and not isinstance(held[1], ValueError):
+            if self._stands(self._law_status, ns, ValueError):
                 return      # as for a command: the tick's good status stands
             status = err
         self._law_status = (ns, status)

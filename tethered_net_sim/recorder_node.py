@@ -29,7 +29,7 @@ from rclpy.signals import SignalHandlerOptions
 from . import __version__
 from .bag_schema import qos_profiles_yaml
 from .bag_writer import BagWriter
-from .node_main import run_node, unknown_parameters
+from .node_main import run_node, unknown_parameters_error
 from .ros_interface import (GRAPH_TOPICS, TOPIC_CLOCK, TOPIC_TRUTH_VERDICTS, message_class,
                             stamp_ns_of_cdr)
 
@@ -85,10 +85,9 @@ class RecorderNode(Node):
         chunk_kib = p("chunk_kib", 256, "[KiB] close a chunk once it holds this much")
         flush_s = p("flush_period_s", 1.0, "[s] close a chunk at least this often (wall)")
 
-        unknown = unknown_parameters(self)
-        if unknown:     # before the file is made: a misspelt parameter must leave no bag behind
-            raise ValueError(f"no parameter {', '.join(unknown)} (this node's: "
-                             f"{', '.join(sorted(self.get_parameters_by_prefix('')))})")
+        unknown = unknown_parameters_error(self)
+        if unknown is not None:     # before the file is made: a misspelt one leaves no bag
+            raise ValueError(unknown)
         self.topics = self._resolve(topics)
         metadata = {"version": __version__, "recorded_by": NODE_NAME}
         name = "recording"
