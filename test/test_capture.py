@@ -715,6 +715,11 @@ def test_a_capture_stopped_with_ctrl_c_keeps_the_run_so_far(tmp_path, capsys, mo
     n = len(series["time_s"])
     assert report["interrupted_at_s"] - 0.05 <= series["time_s"][-1] <= report["interrupted_at_s"]
     assert report["duration_s"] == series["time_s"][-1]
+    # what the first half second cannot decide is not given as the run's verdict
+    assert report["verdicts"]["containment"]["passed"] is None
+    assert report["verdicts"]["containment"]["evidence"].startswith(
+        f"not known: the samples end at t = {series['time_s'][-1]:.2f} s, before the run's "
+        "end at 2.00 s")
     for key in ("time_s", "mouth_area_ratio", "tether_length_max_m"):   # (as the CSV writes them)
         np.testing.assert_allclose(series[key], full.series[key][:n], rtol=1e-9, atol=1e-12)
     assert (tmp_path / "pd" / "commands.csv").stat().st_size > 0

@@ -548,4 +548,6 @@ def test_a_physics_node_stopped_by_sigint_keeps_the_run_so_far(tmp_path):
     report = json.loads((out / "capture.json").read_text())
     assert 0.5 < report["interrupted_at_s"] < 30.0
     assert report["duration_s"] <= report["interrupted_at_s"]
+    assert report["verdicts"]["containment"]["passed"] is None   # not the run's verdict
+    assert "not known" in report["verdicts"]["containment"]["evidence"]
     assert (out / "series.csv").stat().st_size > 0 and (out / "commands.csv").exists()

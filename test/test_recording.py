@@ -22,7 +22,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from tethered_net_sim.bag_reader import BagError, decode, open_bag
-from tethered_net_sim.bag_report import bag_report
+from tethered_net_sim.bag_report import OutputError, bag_report
 from tethered_net_sim.bag_schema import SEPARATOR, msg_file
 from tethered_net_sim.graph import run_graph
 from tethered_net_sim.player_node import PlayerNode
@@ -515,3 +515,373 @@ def test_a_recording_without_the_verdicts_takes_first_contact_from_its_samples(t
     assert "no published verdicts" in contact["evidence"]
     assert [t for t, label in summary["events"] if label == "first_contact"] == \
         [contact["time_s"]]
+
+
+# ------------------------------------------------------------ damaged and odd recordings
+def _rewrite(src: Path, dst: Path, *, data=None, metadata=None, extra_channels=(),
+             statistics: bool = True, keep=None) -> None:
+    """``src`` written again record by record, as another writer or a damaged disk might
+    leave it: ``data(topic, i, bytes)`` gives the i-th message's new bytes of a topic,
+    ``keep(topic, log_ns)`` drops what it refuses, ``metadata`` replaces the records'
+    dicts by name, ``extra_channels`` adds (topic, schema name, encoding, schema text,
+    [(log_ns, bytes)])."""
+    from mcap.writer import Writer
+
+    with src.open("rb") as fin, dst.open("wb") as fout:
+        reader = make_reader(fin)
+        header = reader.get_header()
+        writer = Writer(fout, use_statistics=statistics)
+        writer.start(profile=header.profile, library=header.library)
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, (metadata or {}).get(record.name, record.metadata))
+        schemas, channels, index = {}, {}, {}
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            if keep is not None and not keep(channel.topic, message.log_time):
+                continue
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                            schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id],
+                    channel.metadata)
+            i = index[channel.topic] = index.get(channel.topic, -1) + 1
+            payload = message.data if data is None else data(channel.topic, i, message.data)
+            writer.add_message(channels[channel.id], message.log_time, payload,
+                               message.publish_time, message.sequence)
+        for topic, kind, encoding, text, messages in extra_channels:
+            sid = writer.register_schema(kind, "ros2msg", text.encode()) if kind else 0
+            cid = writer.register_channel(topic, encoding, sid, {})
+            for log_ns, payload in messages:
+                writer.add_message(cid, log_ns, payload, log_ns)
+        writer.finish()
+
+
+def _damage(topic: str, k: int, how):
+    return lambda t, i, d: how(d) if (t, i) == (topic, k) else d
+
+
+@pytest.mark.parametrize("topic, how", [
+    ("/truth/capture/metrics", lambda d: d[:len(d) // 2]),
+    ("/winch/joint_states", lambda d: d[:10]),
+    ("/winch/joint_command", lambda d: d[:3]),
+    ("/chaser/odom", lambda d: b""),
+])
+def test_a_damaged_message_is_named_not_fed_or_skipped(recording, tmp_path, topic, how):
+    """A message whose bytes are not a whole message of its type stops the report and the
+    replay check with its topic and time (before, a traceback; a short command was read as
+    the tick at t = 0 and the check passed without it)."""
+    _, bag_path, _, _ = recording
+    bad = tmp_path / "bad.mcap"
+    _rewrite(bag_path, bad, data=_damage(topic, 5, how))
+    with pytest.raises(BagError, match=re.escape(topic) + r" at log time [\d.]+ s: "
+                       r"undecodable message"):
+        bag_report(bad, tmp_path / "report", plots=False)
+    assert not (tmp_path / "report").exists()         # nothing half written
+    if topic != "/truth/capture/metrics":
+        with pytest.raises(BagError, match="undecodable message"):
+            replay_check(bad)
+
+
+def _edit_metrics(edit):
+    """A `data` function that decodes each metrics row, lets ``edit(i, values)`` change its
+    key-value list and encodes it again."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    def data(topic, i, raw):
+        if topic != "/truth/capture/metrics":
+            return raw
+        msg = deserialize_message(raw, DiagnosticArray)
+        msg.status[0].values = edit(i, list(msg.status[0].values))
+        return serialize_message(msg)
+    return data
+
+
+def _set_value(key, value, row=None):
+    def edit(i, values):
+        for kv in values:
+            if kv.key == key and (row is None or i == row):
+                kv.value = value
+        return values
+    return edit
+
+
+@pytest.mark.parametrize("edit, reason", [
+    (_set_value("mouth_area_ratio", "abc", row=7),
+     r"at log time [\d.]+ s: mouth_area_ratio = 'abc' is not a number"),
+    (lambda i, v: [] if i == 0 else v, r"at log time 0.000 s has no time_s"),
+    (lambda i, v: [kv for kv in v if kv.key != "mouth_area_ratio"],
+     r"holds no mouth_area_ratio, which the report needs"),
+    (_set_value("time_s", "0.0"), r"two samples at time_s = 0"),
+])
+def test_bad_values_in_the_recorded_series_are_named(recording, tmp_path, edit, reason):
+    _, bag_path, _, _ = recording
+    bad = tmp_path / "bad.mcap"
+    _rewrite(bag_path, bad, data=_edit_metrics(edit))
+    with pytest.raises(BagError, match=reason):
+        bag_report(bad, tmp_path / "report", plots=False)
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("name: [unclosed\n  : :: {", "the recorded scenario is not valid YAML"),
+    ("", "the recorded scenario is not a mapping of settings"),
+    ("simulation: {time_step_s: -1.0}", r"the recorded scenario: simulation.time_step_s: "
+                                        r"must be > 0"),
+])
+def test_a_bad_recorded_scenario_is_named(recording, tmp_path, text, reason):
+    """Before: a YAML traceback, a report of the default scenario for an empty one, and a
+    validation error that did not name the file."""
+    _, bag_path, _, _ = recording
+    meta = dict(open_bag(bag_path).metadata["tethered_net_sim"], scenario_yaml=text)
+    bad = tmp_path / "bad.mcap"
+    _rewrite(bag_path, bad, metadata={"tethered_net_sim": meta})
+    for call in (lambda: bag_report(bad, tmp_path / "report", plots=False),
+                 lambda: replay_check(bad)):
+        with pytest.raises(BagError, match=re.escape(str(bad)) + ": " + reason):
+            call()
+
+
+def test_one_topic_with_two_types_is_refused_two_channels_of_one_are_summed(recording,
+                                                                           tmp_path):
+    _, bag_path, _, _ = recording
+    counts = open_bag(bag_path).counts
+    string = msg_file("std_msgs/msg/String").read_text()
+    two_types = tmp_path / "two_types.mcap"
+    _rewrite(bag_path, two_types, extra_channels=[
+        ("/winch/joint_states", "std_msgs/msg/String", "cdr", string,
+         [(10**9, b"\x00\x01\x00\x00\x02\x00\x00\x00x\x00")])])
+    with pytest.raises(BagError, match=r"topic /winch/joint_states is recorded with more "
+                       r"than one type \(sensor_msgs/msg/JointState, std_msgs/msg/String\)"):
+        open_bag(two_types)
+    first = next(m for m in open_bag(bag_path).messages({"/winch/joint_states"}))
+    two_channels = tmp_path / "two_channels.mcap"
+    _rewrite(bag_path, two_channels, extra_channels=[
+        ("/winch/joint_states", "sensor_msgs/msg/JointState", "cdr",
+         first_schema(bag_path, first.type_name),
+         [(first.log_time_ns, first.data)])])
+    bag = open_bag(two_channels)
+    assert bag.counts["/winch/joint_states"] == counts["/winch/joint_states"] + 1
+    assert sum(1 for _ in bag.messages({"/winch/joint_states"})) == \
+        counts["/winch/joint_states"] + 1
+
+
+def first_schema(bag_path: Path, type_name: str) -> str:
+    return open_bag(bag_path).schemas[type_name]
+
+
+def test_valid_mcap_without_statistics_summary_or_schema_is_read(recording, tmp_path):
+    """All are valid MCAP; they were called damaged."""
+    _, bag_path, _, _ = recording
+    counts = open_bag(bag_path).counts
+    no_stats = tmp_path / "no_stats.mcap"
+    _rewrite(bag_path, no_stats, statistics=False)
+    bag = open_bag(no_stats)
+    assert bag.complete and not bag.note and bag.counts == counts
+    schemaless = tmp_path / "schemaless.mcap"
+    _rewrite(bag_path, schemaless, extra_channels=[("/raw", "", "cdr", "", [(1, b"x")])])
+    bag = open_bag(schemaless)
+    assert bag.complete and bag.counts == {**counts, "/raw": 1}
+    assert bag.unreadable == {"/raw": "no schema"}
+    assert bag_report(schemaless, tmp_path / "report", plots=False)["verdicts"]
+    # no summary section at all (nothing indexed, no statistics): read whole, in file order
+    from mcap.writer import IndexType, Writer
+
+    bare = tmp_path / "no_summary.mcap"
+    with bare.open("wb") as fh:
+        writer = Writer(fh, index_types=IndexType.NONE, repeat_channels=False,
+                        repeat_schemas=False, use_statistics=False, use_summary_offsets=False)
+        writer.start(profile="ros2", library="test")
+        sid = writer.register_schema("std_msgs/msg/String", "ros2msg",
+                                     msg_file("std_msgs/msg/String").read_bytes())
+        cid = writer.register_channel("/chatter", "cdr", sid)
+        for i in (3, 1, 2):
+            writer.add_message(cid, i, b"\x00\x01\x00\x00\x02\x00\x00\x00x\x00", i)
+        writer.finish()
+    with bare.open("rb") as fh:
+        assert make_reader(fh).get_summary() is None
+    bag = open_bag(bare)
+    assert bag.complete and not bag.indexed and not bag.note and bag.counts == {"/chatter": 3}
+    assert [m.log_time_ns for m in bag.messages()] == [1, 2, 3]     # in log-time order
+
+
+def test_a_definition_or_encoding_unlike_the_installed_type_is_not_decoded(recording,
+                                                                          tmp_path):
+    """CDR read with another definition is garbage: the report refuses such a topic, the
+    player skips it, bag-info marks it. A foreign writer's own text of the same definition
+    (comments, package spelling) is accepted: it is compared field by field."""
+    from tethered_net_sim.bag_schema import schema_difference
+
+    _, bag_path, _, _ = recording
+    text = first_schema(bag_path, "sensor_msgs/msg/JointState")
+    assert schema_difference("sensor_msgs/msg/JointState", text) is None
+    respelt = "# a comment\n" + text.replace("Header header", "std_msgs/Header header  # h")
+    assert schema_difference("sensor_msgs/msg/JointState", respelt) is None
+    assert "top-level fields" in schema_difference("sensor_msgs/msg/JointState", "int32 foo")
+
+    def rewrite_schema(name, encoding, data):
+        return ("sensor_msgs/msg/JointState", "ros2msg", b"int32 foo\n") \
+            if name == "sensor_msgs/msg/JointState" else (name, encoding, data)
+
+    bad = tmp_path / "bad_schema.mcap"
+    _rewrite_schemas(bag_path, bad, rewrite_schema)
+    bag = open_bag(bad)
+    assert set(bag.unreadable) == {"/winch/joint_states", "/tether/joint_states",
+                                   "/winch/joint_command"}
+    with pytest.raises(BagError, match="cannot read /winch/joint_states: the recorded "
+                       "definition of sensor_msgs/msg/JointState differs"):
+        bag_report(bad, tmp_path / "report", plots=False)
+    with ros_context() as context:
+        with pytest.raises(BagError, match="none of /winch/joint_states can be played"):
+            PlayerNode(context=context, parameter_overrides=[
+                Parameter("bag", value=str(bad)),
+                Parameter("topics", value=["/winch/joint_states"])])
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "bag-info", str(bad)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.count("UNREADABLE") == 3, out.stdout
+
+
+def _rewrite_schemas(src: Path, dst: Path, change) -> None:
+    """``src`` with each schema's (name, encoding, data) passed through ``change``."""
+    from mcap.writer import Writer
+
+    with src.open("rb") as fin, dst.open("wb") as fout:
+        reader = make_reader(fin)
+        header = reader.get_header()
+        writer = Writer(fout)
+        writer.start(profile=header.profile, library=header.library)
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, record.metadata)
+        schemas, channels = {}, {}
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(
+                    *change(schema.name, schema.encoding, schema.data))
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id],
+                    channel.metadata)
+            writer.add_message(channels[channel.id], message.log_time, message.data,
+                               message.publish_time, message.sequence)
+        writer.finish()
+
+
+def test_a_recording_that_stops_early_says_what_it_cannot_decide(recording, tmp_path):
+    """The run's samples stop at 1.5 s of its 3 s (as a cut file, or a run stopped by a
+    signal, leaves them): the report says what it covers, and containment, a closure that
+    has not failed and a slip-off not seen are "not known", not verdicts of the whole run.
+    Before, it reported "the law never entered a closure phase" for a run cut before it."""
+    _, bag_path, _, _ = recording
+    early = tmp_path / "early.mcap"
+    _rewrite(bag_path, early, keep=lambda topic, log_ns: log_ns <= 1_500_000_000
+             and topic != "/truth/capture/verdicts")
+    summary = bag_report(early, tmp_path / "report", plots=False)
+    assert summary["samples_s"] == [0.0, pytest.approx(1.5)]
+    assert summary["run_duration_s"] == DURATION_S
+    v = summary["verdicts"]
+    assert v["containment"]["passed"] is None
+    assert v["containment"]["evidence"].startswith("not known: the samples end at t = 1.50 s, "
+                                                   "before the run's end at 3.00 s")
+    assert v["closure"]["passed"] in (None, False) and v["slip_off"]["passed"] in (None, True)
+    assert summary["verdicts_agree_with_recorded"] is None
+    assert "**The recording covers t = 0.00 to 1.50 s of the run's 3 s.**" in \
+        (tmp_path / "report" / "summary.md").read_text()
+    whole = bag_report(bag_path, tmp_path / "whole", plots=False)
+    assert "recording covers" not in (tmp_path / "whole" / "summary.md").read_text()
+    assert whole["verdicts"]["containment"]["evidence"] != v["containment"]["evidence"]
+
+
+def test_a_report_folder_is_replaced_whole_or_not_touched(recording, tmp_path):
+    """A failing report leaves the earlier report as it was (before, it wrote some of its
+    files over it and stopped); a folder of other files is refused, not written into; a
+    failing report to a new folder leaves none."""
+    _, bag_path, _, _ = recording
+    out = tmp_path / "report"
+    bag_report(bag_path, out, plots=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    bad = tmp_path / "bad.mcap"
+    _rewrite(bag_path, bad, data=_damage("/winch/joint_command", 2, lambda d: d[:3]))
+    with pytest.raises(BagError):
+        bag_report(bad, out, plots=False)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    bag_report(bag_path, out, plots=True)        # an earlier report is replaced whole
+    assert (out / "capture.png").is_file()
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "series.csv").write_text("my own data\n")
+    with pytest.raises(OutputError, match="holds no earlier report"):
+        bag_report(bag_path, mine, plots=False)
+    assert (mine / "series.csv").read_text() == "my own data\n"
+    (mine / "notes.txt").write_text("x")
+    with pytest.raises(OutputError, match=r"files that are not part of a report \(notes.txt"):
+        bag_report(bag_path, mine, plots=False)
+    with pytest.raises(BagError):
+        bag_report(bad, tmp_path / "new" / "report", plots=False)
+    assert not (tmp_path / "new" / "report").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_replay_check_says_what_it_did_not_check(keeper_recording, tmp_path):
+    _, bag = keeper_recording
+    no_keeper = tmp_path / "no_keeper.mcap"
+    _rewrite(bag, no_keeper, keep=lambda topic, _: topic != "/chaser/station_keeping/status")
+    out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "replay-check",
+                          str(no_keeper)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "identical: all 31 commands" in out.stdout
+    assert "station keeping NOT checked: the scenario has it, but " \
+           "/chaser/station_keeping/status was not recorded" in out.stdout
+    no_commands = tmp_path / "no_commands.mcap"
+    _rewrite(bag, no_commands, keep=lambda topic, _: topic != "/winch/joint_command")
+    with pytest.raises(BagError, match="does not record /winch/joint_command"):
+        replay_check(no_commands)
+
+
+def test_tnet_play_takes_any_file_name_and_counts_start_from_the_recording(recording,
+                                                                           tmp_path):
+    """A '#' in the name cut it short as a YAML comment (another file, 'a', was played);
+    --start was counted from the first message of the topics played, not the recording's;
+    --topics /clock played nothing."""
+    _, bag_path, _, _ = recording
+    named = tmp_path / "a #1: b.mcap"
+    named.write_bytes(bag_path.read_bytes())
+    bag = open_bag(bag_path)
+
+    def play(*options):
+        out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "play", str(named),
+                              "--rate", "0", *options], capture_output=True, text=True,
+                             timeout=120)
+        assert out.returncode == 0, out.stderr
+        return out.stdout + out.stderr
+
+    n = bag.counts["/winch/joint_states"]
+    assert f"played {n} messages from a #1: b.mcap" in play("--topics", "/winch/joint_states")
+    assert "played 1 messages" in play("--start", "1", "--topics", "/truth/capture/verdicts")
+    assert f"played {bag.counts['/clock']} messages" in play("--topics", "/clock")
+
+
+def test_a_named_pipe_is_refused_not_waited_on(tmp_path):
+    fifo = tmp_path / "pipe.mcap"
+    os.mkfifo(fifo)
+    with pytest.raises(BagError, match="not a regular file"):
+        open_bag(fifo)
+
+
+def test_a_recovered_file_gives_back_only_messages_as_recorded(recording, tmp_path):
+    """A file without its summary is read chunk by chunk with each chunk's CRC checked: a
+    damaged chunk ends what is recovered. Before, CRCs were not checked there and a flipped
+    byte came back as an altered message."""
+    _, bag_path, _, _ = recording
+    original = [(m.topic, m.log_time_ns, m.data) for m in open_bag(bag_path).messages()]
+    with bag_path.open("rb") as fh:
+        last = make_reader(fh).get_summary().chunk_indexes[-1]
+    data = bytearray(bag_path.read_bytes())
+    data = data[:len(data) - 200]                    # no footer: read record by record
+    data[last.chunk_start_offset + last.chunk_length // 2] ^= 0xFF   # in the last chunk
+    path = tmp_path / "flipped.mcap"
+    path.write_bytes(bytes(data))
+    bag = open_bag(path)
+    assert not bag.complete and "recovered" in bag.note
+    got = [(m.topic, m.log_time_ns, m.data) for m in bag.messages()]
+    assert got and len(got) < len(original)
+    assert set(got) <= set(original)                  # nothing altered

@@ -14,19 +14,41 @@ import csv
 import dataclasses
 import json
 import math
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .bag_reader import BagError, decode, open_bag, recorded_scenario
 from .capture import CaptureResult, first_finite
-from .capture_criteria import Verdict, evaluate_capture
+from .capture_criteria import Verdict, cut_short, evaluate_capture
 from .metrics import effective_period_s
 from .ros_interface import (TOPIC_CHASER_ODOM, TOPIC_KEEPER_STATUS, TOPIC_LAW_STATUS,
                             TOPIC_TETHER_STATE, TOPIC_TRUTH_METRICS, TOPIC_TRUTH_VERDICTS,
                             TOPIC_WINCH_COMMAND, TOPIC_WINCH_STATE, CommandError,
                             parse_command, stamp_to_ns, status_values)
 from .target_model import load_target_geometry
+
+
+# what a report folder holds: a folder with anything else in it is not written into
+REPORT_FILES = ("series.csv", "winch_joint_states.csv", "tether_joint_states.csv",
+                "chaser_odom.csv", "winch_command.csv", "capture.png", "deployment.png",
+                "summary.json", "summary.md")
+# every topic the report decodes
+DECODED_TOPICS = (TOPIC_TRUTH_METRICS, TOPIC_LAW_STATUS, TOPIC_KEEPER_STATUS,
+                  TOPIC_TRUTH_VERDICTS, TOPIC_WINCH_STATE, TOPIC_TETHER_STATE,
+                  TOPIC_CHASER_ODOM, TOPIC_WINCH_COMMAND)
+
+
+class OutputError(ValueError):
+    """A report folder that cannot be written without losing or mixing files."""
+
+
+def shown(path: Path | str) -> str:
+    """A path as text that can be printed and written whatever bytes its name holds."""
+    return os.fsencode(str(path)).decode("utf-8", "backslashreplace")
 
 
 def _float(text: str) -> float:
@@ -38,11 +60,33 @@ def _float(text: str) -> float:
 def _series(bag) -> dict[str, np.ndarray]:
     rows = []
     for m in bag.messages({TOPIC_TRUTH_METRICS}):
-        rows.append(status_values(decode(m)))
+        rows.append((m.log_time_ns, status_values(decode(m))))
     if not rows:
-        raise BagError(f"{bag.path}: no {TOPIC_TRUTH_METRICS} messages to report on")
-    keys = list(rows[0])
-    return {k: np.array([_float(r.get(k, "")) for r in rows]) for k in keys}
+        raise BagError(f"{shown(bag.path)}: no {TOPIC_TRUTH_METRICS} messages to report on")
+    keys = list(dict.fromkeys(k for _, r in rows for k in r))    # every column, in order
+    if "time_s" not in keys:
+        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} holds no time_s")
+    columns = {k: np.empty(len(rows)) for k in keys}
+    for i, (log_ns, row) in enumerate(rows):
+        for k in keys:
+            if k not in row:
+                raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} at log time "
+                               f"{log_ns / 1e9:.3f} s has no {k} (other samples have it)")
+            try:
+                columns[k][i] = _float(row[k])
+            except ValueError:
+                raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} at log time "
+                               f"{log_ns / 1e9:.3f} s: {k} = {row[k]!r} is not a number"
+                               ) from None
+    # in the order of their own time (the log time is the recorder's clock on arrival,
+    # which several samples can share)
+    order = np.argsort(columns["time_s"], kind="stable")
+    columns = {k: v[order] for k, v in columns.items()}
+    same = np.flatnonzero(np.diff(columns["time_s"]) <= 0)
+    if same.size:
+        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} has two samples at time_s = "
+                       f"{columns['time_s'][same[0]]:g}")
+    return columns
 
 
 def _events_and_first_contact(bag) -> tuple[list[tuple[float, str]], float | None, dict]:
@@ -79,24 +123,36 @@ def _events_and_first_contact(bag) -> tuple[list[tuple[float, str]], float | Non
             name = status.name.split("/", 1)[-1]
             recorded[name] = {"true": True, "false": False}.get(values.get("passed", ""))
             if name == "first_contact" and values.get("time_s"):
-                first_contact = float(values["time_s"])
+                try:
+                    first_contact = float(values["time_s"])
+                except ValueError:
+                    raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_VERDICTS}: first_contact "
+                                   f"time_s = {values['time_s']!r} is not a number") from None
     if first_contact is not None:
         events.append((first_contact, "first_contact"))
     events.sort(key=lambda e: e[0])
     return events, first_contact, recorded
 
 
-def _topic_csv(bag, topic: str, path: Path) -> Path | None:
+def _topic_rows(bag, topic: str) -> tuple[list[str], list[list]] | None:
+    """The CSV header and rows of one recorded topic, or None if it has no message."""
     rows, header = [], None
     for m in bag.messages({topic}):
         msg = decode(m)
         t = stamp_to_ns(msg.header.stamp) / 1e9
         if topic == TOPIC_WINCH_STATE:
             header = ["time_s", "angle_rad", "rate_rad_s", "torque_n_m"]
+            if not (len(msg.position) and len(msg.velocity) and len(msg.effort)):
+                raise BagError(f"{shown(bag.path)}: {topic} at t = {t:.3f} s holds no winch "
+                               "angle, rate and torque")
             rows.append([t, msg.position[0], msg.velocity[0], msg.effort[0]])
         elif topic == TOPIC_TETHER_STATE:
-            header = ["time_s"] + [f"{n}_length_m" for n in msg.name] + \
-                [f"{n}_rate_m_s" for n in msg.name]
+            names = [f"{n}_length_m" for n in msg.name] + [f"{n}_rate_m_s" for n in msg.name]
+            if header is not None and ["time_s"] + names != header \
+                    or len(msg.position) != len(msg.name) or len(msg.velocity) != len(msg.name):
+                raise BagError(f"{shown(bag.path)}: {topic} at t = {t:.3f} s: its tethers "
+                               "and values do not match those of the other messages")
+            header = ["time_s"] + names
             rows.append([t, *msg.position, *msg.velocity])
         elif topic == TOPIC_CHASER_ODOM:
             p = msg.pose.pose.position
@@ -109,13 +165,50 @@ def _topic_csv(bag, topic: str, path: Path) -> Path | None:
                 rows.append([t, c.mode, c.rate_rad_s])
             except CommandError as err:
                 rows.append([t, f"invalid: {err}", math.nan])
-    if header is None:
-        return None
+    rows.sort(key=lambda r: r[0])          # by stamp, whatever order the file holds them in
+    return None if header is None else (header, rows)
+
+
+def _write_csv(path: Path, header: list[str], rows: list[list]) -> Path:
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows([[repr(v) if isinstance(v, float) else v for v in r] for r in rows])
     return path
+
+
+def check_report_dir(out: Path) -> None:
+    """`OutputError` unless ``out`` is new, empty, or holds an earlier report only (which
+    the new one replaces whole)."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise OutputError(f"--out {shown(out)}: not a folder")
+    names = sorted(p.name for p in out.iterdir())
+    if not names:
+        return
+    others = [n for n in names if n not in REPORT_FILES]
+    earlier = False
+    try:
+        earlier = "bag" in json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError, TypeError):
+        pass
+    if others or not earlier:
+        raise OutputError(f"--out {shown(out)}: holds "
+                          + (f"files that are not part of a report ({', '.join(others[:5])})"
+                             if others else "no earlier report (no summary.json of one)")
+                          + "; give a new or empty folder, or one with an earlier report")
+
+
+def _put_in_place(tmp: Path, out: Path) -> None:
+    """The finished report folder ``tmp`` becomes ``out``, replacing an earlier report."""
+    if out.exists():
+        old = out.with_name(f".{out.name}.old-{os.getpid()}")
+        out.rename(old)
+        tmp.rename(out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        tmp.rename(out)
 
 
 def deployment_indices(series: dict, scenario) -> dict[str, float | None]:
@@ -185,11 +278,23 @@ def _sampled_contact_verdict(first_s: float | None, series: dict[str, np.ndarray
 
 
 def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) -> dict:
-    """Write the report of a recording to ``out_dir``; returns what summary.json holds."""
+    """Write the report of a recording to ``out_dir``; returns what summary.json holds.
+
+    Everything is read and checked before anything is written, and the files are written
+    to a folder beside ``out_dir`` that is renamed into place at the end: a recording that
+    cannot be reported on leaves no folder or a half report behind."""
+    out = Path(out_dir)
+    check_report_dir(out)
     bag = open_bag(bag_path)
     scenario, meta = recorded_scenario(bag)
+    bag.require_readable([t for t in DECODED_TOPICS if t in bag.topics])
     series = _series(bag)
     events, first_contact, recorded = _events_and_first_contact(bag)
+    tables = {name: _topic_rows(bag, topic) for topic, name in (
+        (TOPIC_WINCH_STATE, "winch_joint_states.csv"),
+        (TOPIC_TETHER_STATE, "tether_joint_states.csv"),
+        (TOPIC_CHASER_ODOM, "chaser_odom.csv"),
+        (TOPIC_WINCH_COMMAND, "winch_command.csv"))}
     touched_s = first_finite(series.get("chaser_target_contact_s"))  # absent from older recordings
     if touched_s is not None:
         events.append((touched_s, "chaser_hits_target"))
@@ -206,51 +311,81 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     events.sort(key=lambda e: e[0])
     geometry = load_target_geometry(scenario.target.urdf_path()) \
         if scenario.target is not None else None
-    verdicts = evaluate_capture(series, first_contact, scenario, geometry)
+    try:
+        verdicts = evaluate_capture(series, first_contact, scenario, geometry)
+        indices = deployment_indices(series, scenario)
+    except KeyError as err:
+        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} holds no {err.args[0]}, "
+                       "which the report needs") from None
     if sampled_contact:
         verdicts = dataclasses.replace(verdicts, first_contact=_sampled_contact_verdict(
             first_contact, series))
+    # a recording that stops before the run's end (cut short, or a run stopped by a signal)
+    end_s = float(series["time_s"][-1])
+    run_end_s = scenario.simulation.duration_s
+    covers_whole_run = end_s >= run_end_s - 0.5 * scenario.simulation.output_interval_s
+    if not covers_whole_run:
+        verdicts = cut_short(verdicts, end_s, run_end_s)
     result = CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
                            snapshots=[], first_contact_time_s=first_contact,
                            target_geometry=geometry)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    from .capture_io import write_series_csv
-
-    written = [write_series_csv(series, out / "series.csv")]
-    for topic, name in ((TOPIC_WINCH_STATE, "winch_joint_states.csv"),
-                        (TOPIC_TETHER_STATE, "tether_joint_states.csv"),
-                        (TOPIC_CHASER_ODOM, "chaser_odom.csv"),
-                        (TOPIC_WINCH_COMMAND, "winch_command.csv")):
-        path = _topic_csv(bag, topic, out / name)
-        if path is not None:
-            written.append(path)
-    if plots:
-        from .capture_plots import plot_capture
-
-        written.append(plot_capture(result, out / "capture.png"))
-        written.append(_plot_deployment(series, out / "deployment.png"))
+    try:
+        figures = result.figures()
+    except KeyError as err:
+        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} holds no {err.args[0]}, "
+                       "which the report needs") from None
     evaluated = {k: v["passed"] for k, v in verdicts.to_dict().items()}
     summary = {
-        "bag": str(bag.path), "complete": bag.complete, "note": bag.note,
+        "bag": shown(bag.path), "complete": bag.complete, "note": bag.note,
         "scenario": scenario.name, "version": meta.get("version"),
+        "samples_s": [float(series["time_s"][0]), end_s], "run_duration_s": run_end_s,
         "messages": bag.counts,
-        "deployment_indices": deployment_indices(series, scenario),
-        "verdicts": verdicts.to_dict(), "figures": result.figures(),
+        "deployment_indices": indices,
+        "verdicts": verdicts.to_dict(), "figures": figures,
         "events": [[t, label] for t, label in events],
         "recorded_verdicts": recorded,
-        "verdicts_agree_with_recorded": (evaluated == recorded) if recorded else None,
+        "verdicts_agree_with_recorded": (evaluated == recorded)
+        if recorded and covers_whole_run else None,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "summary.md").write_text(_markdown(summary, written))
+
+    from .capture_io import write_series_csv
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    try:
+        written = [write_series_csv(series, tmp / "series.csv")]
+        for name, table in tables.items():
+            if table is not None:
+                written.append(_write_csv(tmp / name, *table))
+        if plots:
+            from .capture_plots import plot_capture
+
+            written.append(plot_capture(result, tmp / "capture.png"))
+            written.append(_plot_deployment(series, tmp / "deployment.png"))
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (tmp / "summary.md").write_text(_markdown(summary, written))
+        _put_in_place(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     return summary
 
 
 def _markdown(s: dict, written: list[Path]) -> str:
     lines = [f"# Capture report: {s['scenario']}", "",
              f"From `{s['bag']}` (recorded by tethered_net_sim {s['version']}), without "
-             "re-running the simulation." + ("" if s["complete"] else f" {s['note']}."), "",
-             "## Verdicts", "", "| criterion | result | evidence |", "|---|---|---|"]
+             "re-running the simulation." + ("" if s["complete"] else f" {s['note']}."), ""]
+    if s["version"] != __version__:
+        lines += [f"Recorded by version {s['version']}; this is {__version__}: its series "
+                  "may lack columns or mean other things.", ""]
+    start_s, end_s = s["samples_s"]
+    if end_s < s["run_duration_s"] - 1e-9:
+        lines += [f"**The recording covers t = {start_s:.2f} to {end_s:.2f} s of the run's "
+                  f"{s['run_duration_s']:g} s.** What needs the rest of the run is not known, "
+                  "and every figure and index named for the end is at its last sample, "
+                  f"t = {end_s:.2f} s.", ""]
+    lines += ["## Verdicts", "", "| criterion | result | evidence |", "|---|---|---|"]
     for name, v in s["verdicts"].items():
         mark = {True: "yes", False: "no", None: "n/a"}[v["passed"]]
         lines.append(f"| {name} | {mark} | {v['evidence']} |")
@@ -258,7 +393,8 @@ def _markdown(s: dict, written: list[Path]) -> str:
     lines += ["", "Evaluated again from the recorded series: "
               + {True: "the same as the verdicts the physics node published.",
                  False: "DIFFERENT from the verdicts the physics node published.",
-                 None: "(the recording has no published verdicts to compare with)."}[agree],
+                 None: "(not compared: the recording has no published verdicts, or it stops "
+                      "before the end of the run)."}[agree],
               "", "## Deployment indices", "", "| index | value |", "|---|---|"]
     lines += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
               for k, v in s["deployment_indices"].items()]

@@ -92,6 +92,42 @@ def message_definition(type_name: str) -> str:
     return "\n".join(p.rstrip("\n") for p in parts) + "\n"
 
 
+def _wire_fields(text: str) -> dict[str, list[tuple[str, str]]]:
+    """Each section of a ``ros2msg`` schema ("" for the top-level type) as its fields'
+    (type, name) pairs: what decides the CDR layout. Comments, defaults and constants do
+    not; nor does how a writer spells a type's package (``Header``, ``std_msgs/Header``)."""
+    sections: dict[str, list[tuple[str, str]]] = {}
+    name, fields = "", []
+    for line in text.splitlines():
+        if line.strip() == SEPARATOR:
+            sections[name], name, fields = fields, "", []
+            continue
+        if line.startswith("MSG: "):
+            name = line[5:].strip().replace("/msg/", "/").rsplit("/", 1)[-1]
+            continue
+        words = line.split("#", 1)[0].split()
+        if len(words) < 2 or "=" in words[1] or (len(words) > 2 and words[2] == "="):
+            continue                        # blank, comment-only or a constant
+        fields.append((re.sub(r"^.*/", "", words[0]), words[1]))
+    sections[name] = fields
+    return {k: v for k, v in sections.items() if v or k == ""}
+
+
+def schema_difference(type_name: str, recorded_text: str) -> str | None:
+    """Why a recorded schema does not describe the installed type's CDR layout, or None if
+    it does; `SchemaError` if the type is not installed."""
+    installed = _wire_fields(message_definition(type_name))
+    recorded = _wire_fields(recorded_text)
+    for section, fields in installed.items():
+        if section not in recorded and section:
+            continue                        # a writer may leave out a dependency's text
+        if recorded.get(section) != fields:
+            where = f"MSG: {section}" if section else "its top-level fields"
+            return (f"the recorded definition of {type_name} differs from the installed one "
+                    f"in {where}")
+    return None
+
+
 # ----------------------------------------------------------------------------- QoS
 _INFINITE = {"sec": 9223372036, "nsec": 854775807}     # RMW_DURATION_INFINITE
 

@@ -17,9 +17,9 @@ import numpy as np
 
 from controllers import FreeWinch, Measurement, WinchCommand, make_law, make_station_keeping
 
-from .capture_criteria import (CaptureVerdicts, corner_sag_m, enclosure_rays_compiled,
-                               evaluate_capture, far_side_heights_m, net_triangles,
-                               open_side_cosine, tether_part_columns)
+from .capture_criteria import (CaptureVerdicts, corner_sag_m, cut_short,
+                               enclosure_rays_compiled, evaluate_capture, far_side_heights_m,
+                               net_triangles, open_side_cosine, tether_part_columns)
 from .metrics import mouth_area_ratio
 from .scenario import Scenario, ScenarioError
 from .simulation import TETHER_PARTS, Simulation, energy_created_j
@@ -547,6 +547,15 @@ class CaptureRun:
                              final_state_digest=sim.state_digest(),
                              substep_counts=tuple(int(c) for c in sim.substep_counts))
 
+    def partial_result(self) -> CaptureResult:
+        """The result of a run stopped before its end (a signal): `result()` with
+        ``interrupted_at_s`` set and what its samples cannot decide marked not known."""
+        result = self.result()
+        result.interrupted_at_s = self.sim.time_s
+        result.verdicts = cut_short(result.verdicts, float(result.series["time_s"][-1]),
+                                    self.duration_s)
+        return result
+
     def close(self) -> None:
         self.sim.close()
 
@@ -594,9 +603,7 @@ def run_capture(scenario: Scenario, *, duration_s: float | None = None,
         except KeyboardInterrupt:
             if not keep_partial:
                 raise
-            result = run.result()
-            result.interrupted_at_s = run.sim.time_s
-            raise CaptureInterrupted(result) from None
+            raise CaptureInterrupted(run.partial_result()) from None
         return run.result()
 
 

@@ -24,7 +24,7 @@ The thesis states them qualitatively; here each is a verdict with the evidence t
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -136,6 +136,25 @@ class CaptureVerdicts:
     def to_dict(self) -> dict:
         return {k: getattr(self, k).to_dict() for k in
                 ("first_contact", "closure", "slip_off", "containment")}
+
+
+def cut_short(verdicts: CaptureVerdicts, end_s: float, run_end_s: float) -> CaptureVerdicts:
+    """The verdicts of a run whose samples stop at ``end_s``, before the run's own end
+    (a recording cut short, a run stopped by a signal): what the samples cannot decide is
+    "not known". Closure must hold for the whole closure phase and containment is judged at
+    the end, so only a failed closure and a slip-off seen within the samples stand."""
+    def unknown(v: Verdict, what: str) -> Verdict:
+        return Verdict(None, None, f"not known: the samples end at t = {end_s:.2f} s, before "
+                                   f"the run's end at {run_end_s:.2f} s, and {what} (from the "
+                                   f"samples: {v.evidence})")
+
+    closure, slip, contain = verdicts.closure, verdicts.slip_off, verdicts.containment
+    if closure.passed is not False:
+        closure = unknown(closure, "the perimeter must stay beyond the target to the end")
+    if slip.passed is not True:
+        slip = unknown(slip, "the mouth may open again later")
+    contain = unknown(contain, "containment is judged at the end of the run")
+    return replace(verdicts, closure=closure, slip_off=slip, containment=contain)
 
 
 def far_side_heights_m(points_m: np.ndarray, target_m: np.ndarray,

@@ -665,28 +665,30 @@ def _bag_error(err) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .bag_reader import BagError, open_bag
-    from .bag_report import bag_report
+    from .bag_reader import BagError
+    from .bag_report import OutputError, bag_report, shown
 
+    out = Path(args.out) if args.out else Path("out/report") / Path(args.bag).stem
     try:
-        open_bag(args.bag)      # a bad file is named before an output folder is made for it
-        out = _output_dir(args.out if args.out else
-                          str(Path("out/report") / Path(args.bag).stem))
         summary = bag_report(args.bag, out, plots=not args.no_plots)
-    except BagError as err:
+    except (BagError, OutputError) as err:
         return _bag_error(err)
+    except OSError as err:      # the folder could not be written: nothing was put in place
+        return _bag_error(f"--out {shown(out)}: cannot write the report "
+                          f"({err.strerror or err})")
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         print((out / "summary.md").read_text())
-        print(f"report in {out}/")
+        print(f"report in {shown(out)}/")
     return 0
 
 
 def cmd_replay_check(args: argparse.Namespace) -> int:
-    from .bag_reader import BagError
-    from .replay_check import (KEEPER_PARAMETERS, has_station_keeping, replay_check,
-                               replay_keeper_check)
+    from .bag_reader import BagError, open_bag
+    from .replay_check import (KEEPER_PARAMETERS, replay_check, replay_keeper_check,
+                               station_keeping_recorded)
+    from .ros_interface import TOPIC_KEEPER_STATUS
 
     params = {}
     for text in args.set:
@@ -701,23 +703,39 @@ def cmd_replay_check(args: argparse.Namespace) -> int:
     keeper_params = {k: v for k, v in params.items() if k in KEEPER_PARAMETERS}
     law_params = {k: v for k, v in params.items() if k not in KEEPER_PARAMETERS}
     try:
-        keeps = has_station_keeping(args.bag)
+        bag = open_bag(args.bag)
+        in_scenario, keeps = station_keeping_recorded(args.bag)
         if keeper_params and not keeps:
-            return _bag_error(f"--set {', '.join(keeper_params)}: the recording has no station "
-                              "keeping to replay")
+            return _bag_error(f"--set {', '.join(keeper_params)}: "
+                              + ("the recording has no station keeping to replay"
+                                 if not in_scenario else
+                                 f"the recording lacks {TOPIC_KEEPER_STATUS}, the "
+                                 "station-keeping node's answers to replay against"))
         reports = [replay_check(args.bag, law_params)]
         if keeps:       # the station-keeping node too, where the run had one
             reports.append(replay_keeper_check(args.bag, keeper_params))
     except BagError as err:
         return _bag_error(err)
-    print("\n".join(report.text() for report in reports))
+    lines = [bag.note] if bag.note else []      # a file cut short: what it holds is replayed
+    lines += [report.text() for report in reports]
+    if in_scenario and not keeps:
+        lines.append(f"{bag.path}: station keeping NOT checked: the scenario has it, but "
+                     f"{TOPIC_KEEPER_STATUS} was not recorded")
+    print("\n".join(lines))
     return 0 if all(report.passed for report in reports) else 1
 
 
 def cmd_play(args: argparse.Namespace) -> int:
     from .player_node import main as play
 
-    ros_args = ["--ros-args", "-p", f"bag:={Path(args.bag).absolute()}",
+    bag = str(Path(args.bag).absolute())
+    try:
+        bag.encode("utf-8")
+    except UnicodeEncodeError:
+        return _bag_error(f"{os.fsencode(bag).decode('utf-8', 'backslashreplace')}: the file "
+                          "name is not UTF-8, which a ROS parameter must be; rename the file")
+    # as a YAML string: rcl reads a parameter's value as YAML, where '#' starts a comment
+    ros_args = ["--ros-args", "-p", f"bag:={json.dumps(bag)}",
                 "-p", f"rate:={float(args.rate)}", "-p", f"start_offset_s:={float(args.start)}",
                 "-p", f"loop:={'true' if args.loop else 'false'}",
                 "-p", f"clock:={'false' if args.no_clock else 'true'}"]
@@ -743,7 +761,8 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
         print(f"  scenario {meta.get('scenario')!r}, recorded by tethered_net_sim "
               f"{meta.get('version')}")
     for topic, kind in sorted(bag.topics.items()):
-        print(f"  {topic:<36} {kind:<40} {bag.counts.get(topic, 0):>7}")
+        print(f"  {topic:<36} {kind or '(no schema)':<40} {bag.counts.get(topic, 0):>7}"
+              + (f"  UNREADABLE: {bag.unreadable[topic]}" if topic in bag.unreadable else ""))
     return 0
 
 

@@ -473,9 +473,7 @@ class PhysicsNode(Node):
             if self.output_dir:     # stopped by a signal: what ran is kept, as tnet capture does
                 from .capture_io import write_capture_outputs
 
-                part = run.result()
-                part.interrupted_at_s = sim.time_s
-                write_capture_outputs(part, Path(self.output_dir), plots=False)
+                write_capture_outputs(run.partial_result(), Path(self.output_dir), plots=False)
             return None
         self.result = run.result()
         self._publish_verdicts(self.result)

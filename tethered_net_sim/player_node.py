@@ -2,8 +2,9 @@
 
 Each message goes out as recorded (the CDR bytes) at its log time, with ``/clock`` published
 from the recorded time just before (the recorded ``/clock`` itself is not replayed, so there is
-one clock). ``rate`` scales the pace (2.0 twice as fast; 0 as fast as it can), ``start_offset_s``
-skips the beginning, ``topics`` picks topics, ``loop`` starts again at the end. Each topic is
+one clock; where it is played, it paces that clock). ``rate`` scales the pace (2.0 twice as
+fast; 0 as fast as it can), ``start_offset_s`` skips that much from the recording's first
+message, ``topics`` picks topics, ``loop`` starts again at the end. Each topic is
 offered with the reliability and durability recorded for it. Works on any rosbag2 MCAP whose
 message types are installed; a topic whose type is not is skipped with a warning.
 """
@@ -77,10 +78,16 @@ class PlayerNode(Node):
             raise BagError(f"parameter 'topics': {', '.join(missing)} not in {self.bag.path} "
                            f"(it records {', '.join(sorted(recorded))})")
         self._pubs = {}
+        # the recorded /clock, where it is played, only paces the player's own clock
+        self._clock_ticks = self.publish_clock and TOPIC_CLOCK in recorded and (
+            not topics or TOPIC_CLOCK in topics)
         for topic, kind, meta in self.bag.channels.values():
-            if topics and topic not in topics:
+            if topics and topic not in topics or topic in self._pubs:
                 continue
             if topic == TOPIC_CLOCK and self.publish_clock:
+                continue
+            if topic in self.bag.unreadable:
+                self.get_logger().warning(f"{topic} skipped: {self.bag.unreadable[topic]}")
                 continue
             try:
                 cls = message_class(kind)
@@ -88,19 +95,27 @@ class PlayerNode(Node):
                 self.get_logger().warning(f"{topic} skipped: {err}")
                 continue
             self._pubs[topic] = self.create_publisher(cls, topic, _offered_qos(meta))
+        if topics and not self._pubs and not self._clock_ticks:
+            raise BagError(f"parameter 'topics': none of {', '.join(topics)} can be played")
         self._clock_pub = self.create_publisher(Clock, TOPIC_CLOCK, QOS_CLOCK) \
             if self.publish_clock else None
         self.played: dict[str, int] = {}
 
+    def _first_log_ns(self) -> int | None:
+        """Where the recording starts (whatever is played): `start_offset_s` counts from it."""
+        for m in self.bag.messages():
+            return m.log_time_ns
+        return None
+
     def play_once(self, ok=lambda: True) -> int:
         """One pass over the recording; returns the number of messages sent."""
-        start_ns = None
+        first = self._first_log_ns()
+        start_ns = None if first is None else first + int(self.start_offset_s * 1e9)
         wall0 = time.monotonic()
         last_clock = -1
         sent = 0
-        for m in self.bag.messages(set(self._pubs)):
-            if start_ns is None:
-                start_ns = m.log_time_ns + int(self.start_offset_s * 1e9)
+        played = set(self._pubs) | ({TOPIC_CLOCK} if self._clock_ticks else set())
+        for m in self.bag.messages(played):
             if m.log_time_ns < start_ns:
                 continue
             if not ok():
@@ -113,7 +128,9 @@ class PlayerNode(Node):
             if self._clock_pub is not None and m.log_time_ns > last_clock:
                 self._clock_pub.publish(Clock(clock=ns_to_stamp(m.log_time_ns)))
                 last_clock = m.log_time_ns
-            self._pubs[m.topic].publish(m.data)
+            if m.topic in self._pubs:
+                self._pubs[m.topic].publish(m.data)
+            # (else a recorded /clock: the player's own clock went out for it above)
             self.played[m.topic] = self.played.get(m.topic, 0) + 1
             sent += 1
         return sent

@@ -20,10 +20,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bag_reader import BagError, open_bag, recorded_scenario
+from .bag_reader import BagError, decode, open_bag, recorded_scenario
 from .ros_interface import (KEEPER_TOPICS, MEASUREMENT_TOPICS, QOS_RELIABLE, TOPIC_KEEPER_STATUS,
                             TOPIC_WINCH_COMMAND, CommandError, message_class, parse_command,
-                            stamp_ns_of_cdr, status_values)
+                            stamp_ns_of_cdr, stamp_to_ns, status_values)
 
 ANSWER_TIMEOUT_S = 5.0
 # the station-keeping node's parameters (the rest of a replay's parameters are the law's)
@@ -82,18 +82,24 @@ def _describe(parsed) -> str:
     return parsed.mode + (f" {parsed.rate_rad_s!r} rad/s" if parsed.mode == "velocity" else "")
 
 
-def _recorded_ticks(bag, feed_topics, answer_topic):
+def _recorded_ticks(bag, feed_topics, answer_topic, answers: str):
     """(ticks, bundles, recorded answers): the stamps that have a recorded answer and every
-    part of their measurement bundle."""
+    part of their measurement bundle. Each message is decoded first, so that a damaged one
+    is named (`BagError`), not fed to the node or read as some other tick's."""
+    bag.require_readable([*feed_topics, answer_topic])
     bundles: dict[int, dict[str, bytes]] = {}
     recorded: dict[int, bytes] = {}
     for m in bag.messages(set(feed_topics) | {answer_topic}):
-        ns = stamp_ns_of_cdr(m.data)
+        ns = stamp_to_ns(decode(m).header.stamp)
         if m.topic == answer_topic:
             recorded.setdefault(ns, m.data)          # a re-sent answer is the same answer
         else:
             bundles.setdefault(ns, {}).setdefault(m.topic, m.data)
     ticks = sorted(ns for ns in recorded if len(bundles.get(ns, {})) == len(feed_topics))
+    if not ticks:
+        raise BagError(f"{bag.path}: no recorded {answers} on {answer_topic} with the "
+                       f"measurements they answered ({', '.join(feed_topics)}): nothing to "
+                       "replay")
     return ticks, bundles, recorded
 
 
@@ -196,7 +202,8 @@ def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = Non
     if law not in LAW_MODULES:
         raise BagError(f"{bag.path}: the recorded scenario has no winch law")
     _require_topics(bag, (*MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND))
-    ticks, bundles, recorded = _recorded_ticks(bag, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND)
+    ticks, bundles, recorded = _recorded_ticks(bag, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND,
+                                               "commands")
     parameters = dict(parameters or {})
     answers = _replay(bag, meta, importlib.import_module(LAW_MODULES[law]).NODE_CLASS, law,
                       parameters, MEASUREMENT_TOPICS, TOPIC_WINCH_COMMAND, JointState, ticks,
@@ -215,12 +222,13 @@ def replay_check(bag_path: str | Path, parameters: dict[str, float] | None = Non
                                  len(ticks), 0), ticks, recorded, answers, difference)
 
 
-def has_station_keeping(bag_path: str | Path) -> bool:
-    """Whether the recording's scenario keeps station and its keeper answers were recorded."""
+def station_keeping_recorded(bag_path: str | Path) -> tuple[bool, bool]:
+    """(whether the recording's scenario keeps station, whether its keeper's answers were
+    recorded)."""
     bag = open_bag(bag_path)
     scenario, _ = recorded_scenario(bag)
-    return (scenario.control is not None and scenario.control.station_keeping is not None
-            and TOPIC_KEEPER_STATUS in bag.topics)
+    keeps = scenario.control is not None and scenario.control.station_keeping is not None
+    return keeps, keeps and TOPIC_KEEPER_STATUS in bag.topics
 
 
 def replay_keeper_check(bag_path: str | Path, parameters: dict[str, float] | None = None
@@ -239,7 +247,7 @@ def replay_keeper_check(bag_path: str | Path, parameters: dict[str, float] | Non
     if scenario.control is None or scenario.control.station_keeping is None:
         raise BagError(f"{bag.path}: the recorded scenario has no station keeping")
     _require_topics(bag, (*KEEPER_TOPICS, TOPIC_KEEPER_STATUS))
-    ticks, bundles, recorded = _recorded_ticks(bag, KEEPER_TOPICS, TOPIC_KEEPER_STATUS)
+    ticks, bundles, recorded = _recorded_ticks(bag, KEEPER_TOPICS, TOPIC_KEEPER_STATUS, "holds")
 
     def grant(request, response):
         response.success = True
@@ -282,4 +290,4 @@ def _same(a, b) -> bool:
 
 
 __all__ = ["ReplayReport", "Difference", "replay_check", "replay_keeper_check",
-           "has_station_keeping", "KEEPER_PARAMETERS"]
+           "station_keeping_recorded", "KEEPER_PARAMETERS"]

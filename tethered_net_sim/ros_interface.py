@@ -80,7 +80,10 @@ def message_class(type_name: str):
 
 def stamp_ns_of_cdr(data: bytes) -> int:
     """The stamp of a CDR message whose first field is a Header or a Time (sec int32,
-    nanosec uint32 after the 4-byte encapsulation header), read without decoding it."""
+    nanosec uint32 after the 4-byte encapsulation header), read without decoding it;
+    ValueError if the bytes are too few to hold one."""
+    if len(data) < 12:
+        raise ValueError(f"{len(data)} bytes: too short for a CDR message with a stamp")
     little = data[1] == 1
     order = "little" if little else "big"
     sec = int.from_bytes(data[4:8], order, signed=True)
