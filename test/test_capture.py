@@ -202,6 +202,14 @@ def test_verdicts_on_scripted_series():
                              geometry)
     assert never.first_contact.passed is False and never.closure.passed is None
     assert ENCLOSED_FRACTION == 0.9
+    # containment counts from the closure phase on, not from an enclosure before it
+    early = _series([0.5] * 4, [1.0] * 4, [0, 1, 1, 1], [0.95] * 4)
+    v = evaluate_capture(early, 0.5, scenario, geometry)
+    assert v.containment.passed and v.containment.time_s == 1.0
+    # a perimeter node on the target's centre plane is not beyond it
+    on_plane = _series([0.5] * 4, [1.0, 1.0, 0.0, 1.0], [0, 1, 1, 1], [0.95] * 4)
+    v = evaluate_capture(on_plane, 0.5, scenario, geometry)
+    assert v.closure.passed is False and v.closure.time_s == 2.0
 
 
 @pytest.fixture(scope="module")
@@ -211,7 +219,8 @@ def free_run():
 
 @pytest.mark.parametrize("layout", [
     "folded", pytest.param("shipped", marks=pytest.mark.xfail(
-        strict=True, reason="with the captures' partial layout the opening net draws one "
+        strict=True, raises=AssertionError,
+        reason="with the captures' partial layout the opening net draws one "
                             "tether's perimeter through its rings, and the contact moves that "
                             "load to the other tether: x0.98-1.24 (folded: x1.60-1.76; README: "
                             "capture, thesis comparison)"))])
@@ -224,7 +233,9 @@ def test_free_tether_capture_shows_the_impact(free_run, layout):
     and after contact), and one of them decides a mean. The pay-out cannot drop: tension only
     ever speeds a frictionless free drum up, so its rate never falls (to round-off) over the
     whole run, contact included (README, capture: the impact shows no tension jump). The jump
-    shows with the deployments' folded layout, not with the partial one the captures ship."""
+    shows with the deployments' folded layout, not with the partial one the captures ship.
+    What must hold in either layout fails the test outright (`pytest.fail`), so that the
+    shipped layout's expected failure can only be the jump's assertion."""
     base = load_scenario("free", {"tether.initial_layout": "folded"} if layout == "folded"
                          else None)
     jumps = []
@@ -232,13 +243,16 @@ def test_free_tether_capture_shows_the_impact(free_run, layout):
         r = (free_run if layout == "shipped" and change == 0.0
              else run_capture(member, duration_s=21.0))
         tc = r.first_contact_time_s
-        assert tc is not None and abs(tc - 16.3) < 1.0
-        assert r.verdicts.first_contact.passed
         s = r.series
         t = s["time_s"]
         rate = s["tether_rate_m_s"]
-        assert rate.max() > 2.0                             # it did pay out
-        assert np.diff(rate).min() > -1e-9 * rate.max()
+        if not (tc is not None and abs(tc - 16.3) < 1.0 and r.verdicts.first_contact.passed):
+            pytest.fail(f"launch {change:g}: first contact at {tc} s, not within 1 s of 16.3 s")
+        if not rate.max() > 2.0:
+            pytest.fail(f"launch {change:g}: the free drum paid out at most {rate.max()} m/s")
+        if not np.diff(rate).min() > -1e-9 * rate.max():    # a frictionless drum never slows
+            pytest.fail(f"launch {change:g}: the free drum's rate fell by "
+                        f"{-np.diff(rate).min()} m/s between samples")
         before = (t > tc - 3) & (t <= tc)
         after = (t > tc) & (t <= tc + 3)
         tension = s["tether_max_tension_n"]
@@ -266,7 +280,10 @@ def test_contact_with_the_target_only_takes_energy_away(free_run):
     assert free_run.figures()["energy_created_j"] < 1e-3 * energy[0]
     contact = t >= free_run.first_contact_time_s
     assert energy[contact][-1] < energy[contact][0]          # the contact phase is tested
-    assert np.abs(s["target_vz_m_s"][-1]) > 0.0
+    # the target does take some of it: more than a microjoule of its own kinetic energy
+    m_t = free_run.target_geometry.mass_kg
+    v_t = np.stack([s[f"target_v{a}_m_s"][-1] for a in "xyz"])
+    assert 0.5 * m_t * (v_t @ v_t) > 1e-6
 
 
 def test_figures_read_the_mouth_where_the_net_meets_the_target_and_where_closure_starts(
@@ -594,16 +611,34 @@ def test_station_keeping_then_holds_the_tether_length(station_keeping_run):
     assert abs(lt[-1] - lt[0]) / (t[after][-1] - t[after][0]) < 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="closure is not reproduced: the reel-in lifts the mouth "
-                   "up round the target before it has closed (docs/capture.md, issue #3)")
-def test_station_keeping_ends_in_closure_and_containment(station_keeping_run):
-    """Issue #3 / thesis Fig 4.8: the gain-scheduled law with station keeping closes the net
-    round the target (the perimeter stays beyond it for the whole closure phase) and contains
-    it to the end of the 120 s."""
+def test_station_keeping_meets_the_target(station_keeping_run):
+    """Issue #3 / thesis Fig 4.8: the net reaches the target before closure starts."""
     v = station_keeping_run.verdicts
-    assert v.first_contact.passed
-    assert v.closure.passed and not v.slip_off.passed
-    assert v.containment.passed
+    assert v.first_contact.passed and v.first_contact.time_s < 24.0
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="closure is not reproduced: the reel-in lifts the mouth up round the "
+                   "target before it has closed (docs/capture.md, issue #3)")
+def test_station_keeping_ends_in_closure(station_keeping_run):
+    """Issue #3 / thesis Fig 4.8: the gain-scheduled law with station keeping closes the net
+    round the target: the perimeter stays beyond it for the whole closure phase. One
+    verdict per test, so that each expected failure is that verdict's and no other's."""
+    assert station_keeping_run.verdicts.closure.passed
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="the mouth opens again once the perimeter has come over the target "
+                   "(slip-off by the thesis' criterion; docs/capture.md, issue #3)")
+def test_station_keeping_does_not_slip_off(station_keeping_run):
+    assert station_keeping_run.verdicts.slip_off.passed is False
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="containment is not reproduced with station keeping: 81-87 % "
+                   "enclosed at the end, 90 % needed (README, issue #3)")
+def test_station_keeping_contains_the_target_to_the_end(station_keeping_run):
+    assert station_keeping_run.verdicts.containment.passed
 
 
 @pytest.fixture(scope="module")

@@ -288,9 +288,21 @@ def test_fixed_chaser_does_not_move_while_the_winch_pulls():
             pulled = max(pulled, np.linalg.norm(sim.last_force_n))
             assert np.abs(sim.rigid.position_m - held).max() < 1e-9
         assert pulled > 0.01                                  # the tether did pull on it
+        # released, free again: the tethers' pull is the only force on it, so its momentum
+        # (chaser and drum, which the hinge carries along) grows by their impulse (measured:
+        # within 1e-4; 1e-3 allows for the base's velocity not being quite its centre of
+        # mass's while it turns)
         sim.set_station_keeping(False)
-        sim.run(0.5)
-        assert np.abs(sim.rigid.position_m - held).max() > 0.0  # released: free again
+        mass_kg = sim.scenario.chaser.mass_kg + sim.scenario.winch.mass_kg
+        v0 = sim.rigid.velocity_m_s.copy()
+        impulse = np.zeros(3)
+        for _ in range(500):
+            sim.step()
+            impulse += np.asarray(sim.last_force_n) * sim.dt_s
+        assert np.linalg.norm(impulse) > 1e-3
+        np.testing.assert_allclose(mass_kg * (sim.rigid.velocity_m_s - v0), impulse,
+                                   rtol=1e-3, atol=1e-3 * np.linalg.norm(impulse))
+        assert np.linalg.norm(sim.rigid.position_m - held) > 0.0
 
 
 def test_distance_lower_bound_never_exceeds_the_distance():

@@ -16,6 +16,30 @@ from tethered_net_sim.scenario import load_scenario
 from tethered_net_sim.simulation import ENERGY_PARTS
 
 
+@pytest.mark.parametrize("shift_m", [(0.0, 0.0), (40.0, -7.0)])
+def test_a_flat_deployed_net_has_area_ratio_one(shift_m):
+    """The mouth of a net laid out flat at its nominal mesh is L^2 exactly (1e-12: rounding),
+    wherever it lies: a polygon left open by one edge is off by 1 % here and more away from
+    the origin."""
+    from tethered_net_sim.metrics import mouth_area_ratio
+    from tethered_net_sim.net_model import nominal_node_xy, perimeter_order
+
+    xy = nominal_node_xy(23, 1.0) + shift_m
+    x = np.zeros((len(xy), 3))
+    x[:, :2] = xy
+    assert mouth_area_ratio(x, perimeter_order(23), 22.0) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_the_effective_period_holds_each_sample_to_the_next():
+    """Time at or above the threshold, sample and hold: a sample counts until the next."""
+    from tethered_net_sim.metrics import effective_period_s
+
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    assert effective_period_s(t, np.array([0.9, 0.9, 0.5, 0.5]), 0.8) == 2.0
+    assert effective_period_s(t, np.array([0.5, 0.5, 0.5, 0.9]), 0.8) == 0.0
+    assert effective_period_s(t, np.array([0.5, 0.8, 0.5, 0.9]), 0.8) == 1.0
+
+
 def test_compiled_explicit_step_matches_plain_numpy():
     net = build_net(load_scenario("none", {"net.side_length_m": 6.0}))
     args = (1.0 / net.masses_kg, np.ascontiguousarray(net.thread_nodes[:, 0]),
@@ -30,6 +54,30 @@ def test_compiled_explicit_step_matches_plain_numpy():
     assert np.abs(v_a).max() > 0.5
     np.testing.assert_allclose(x_a, x_b, rtol=0, atol=1e-9)
     np.testing.assert_allclose(v_a, v_b, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("step", ["compiled", "numpy"])
+def test_the_reference_thread_never_pushes(step):
+    """A thread stretched 1 mm but closing at 10 m/s: k s + c ds/dt = 1 - 10 N < 0, and a
+    tension-only spring-damper gives no force at all (the damper may not push either). The
+    run above never reaches this branch, so each twin is held to it here, exactly."""
+    args = (np.array([1.0, 1.0]), np.array([0]), np.array([1]), np.array([1.0]),
+            np.array([1000.0]), np.array([1.0]))
+    x = np.array([[0.0, 0.0, 0.0], [1.001, 0.0, 0.0]])
+    v = np.array([[5.0, 0.0, 0.0], [-5.0, 0.0, 0.0]])
+    if step == "compiled":
+        K.explicit_spring_step(x, v, *args, np.zeros_like(x), 1e-6, 1)
+    else:
+        explicit_step_numpy(x, v, *args, 1e-6)
+    assert np.array_equal(v, [[5.0, 0.0, 0.0], [-5.0, 0.0, 0.0]])
+    # and stretched while opening, it pulls: 1 + 10 N on 1 kg for 1 us
+    v = np.array([[-5.0, 0.0, 0.0], [5.0, 0.0, 0.0]])
+    x = np.array([[0.0, 0.0, 0.0], [1.001, 0.0, 0.0]])
+    if step == "compiled":
+        K.explicit_spring_step(x, v, *args, np.zeros_like(x), 1e-6, 1)
+    else:
+        explicit_step_numpy(x, v, *args, 1e-6)
+    assert v[1, 0] == pytest.approx(5.0 - 11.0 * 1e-6, rel=1e-9)
 
 
 @pytest.mark.parametrize("side_m", [8.0, 22.0])
@@ -82,10 +130,14 @@ def test_center_opens_fastest(thesis_runs):
     assert t_center < _time_to_reach(thesis_runs["single"], 0.5)
 
 
-def test_double_opens_near_the_threshold_and_center_travels_as_in_the_thesis(thesis_runs):
-    # thesis: double reaches A/L^2 = 0.8 within 20 s; distances "ranging from 27 to 32 m",
-    # read off Fig 3.2, so the range is taken with 5 % either side
-    assert thesis_runs["double"].indices["peak_area_ratio"] > 0.7
+def test_double_reaches_the_threshold_and_center_travels_as_in_the_thesis(thesis_runs):
+    """Thesis: double "still reaches the threshold of A/L^2 = 0.8" within 20 s, as the
+    shipped solve does (README: 0.807, 1.2 s at or above it; converged in the substeps it
+    peaks at 0.775-0.789, which the README says); distances "ranging from 27 to 32 m", read
+    off Fig 3.2, so the range is taken with 5 % either side."""
+    double = thesis_runs["double"].indices
+    assert double["peak_area_ratio"] >= 0.8
+    assert double["effective_period_s"] > 0.0
     assert 27.0 * 0.95 <= thesis_runs["center"].indices["distance_at_end_m"] <= 32.0 * 1.05
 
 

@@ -35,10 +35,14 @@ def test_thread_projection_is_tension_only():
     assert lam[0] < 0.0
 
 
-def test_threads_and_tethers_never_push_during_deployment():
-    sim = _sim("double", simulation__duration_s=3.0)
+@pytest.mark.parametrize("name, duration_s", [("double", 3.0), ("free", 8.0)])
+def test_threads_and_tethers_never_push_during_deployment(name, duration_s):
+    """Every thread and every tether span, the drum's too, at every step: no compression.
+    The free capture's flight (the capture tether, 4 iterations) is where a drum span that
+    was exempt from the tension-only test would push (-0.01 N); 3 s of double is not."""
+    sim = _sim(name, simulation__duration_s=duration_s)
     with sim:
-        for _ in range(3000):
+        for _ in range(int(round(duration_s * 1000))):
             sim.step()
             assert sim.nc_tension.min() >= 0.0
             for t in range(sim.n_tethers):
@@ -54,20 +58,28 @@ def deployed_double():
     sim.close()
 
 
-def test_rings_hold_equal_tension_on_both_sides(deployed_double):
-    sim = deployed_double
-    checked = 0
-    for _ in range(200):
-        sim.step()
-        for t in range(sim.n_tethers):
-            n = sim.ch_n[t]
-            tension = sim.ent_tension[t]
-            for k in np.nonzero(sim.ch_ring[t, :n])[0]:
-                before, after = tension[k - 1], tension[k]
-                if max(before, after) > 0.05:
-                    assert abs(before - after) <= 0.02 * max(before, after)
-                    checked += 1
-    assert checked > 100  # the test saw taut rings
+@pytest.mark.parametrize("force_b_n", [1.0, 3.0])
+def test_rings_hold_equal_tension_on_both_sides(force_b_n):
+    """A tether over a fixed frictionless ring between two 1 kg weights pulled by 1 N and
+    F_B (at rest for F_B = 1 N, sliding towards B at 1 m/s^2 for 3 N). The tension either
+    side is read off each weight's own motion, T_A = F_A + M_A a_A and T_B = F_B - M_B a_B
+    (a from the velocities over 0.3 s): equal within 2 %, the rope's (F_A M_B + F_B M_A) /
+    (M_A + M_B). The tether's 1.8 g takes 0.1 % of the difference. (The solver's reported
+    tension is one number per group of spans joined by rings, so it cannot show this.)"""
+    from _ring_bench import WEIGHT_A, WEIGHT_B, RingBench
+
+    bench = RingBench(force_a_n=1.0, force_b_n=force_b_n)
+    for _ in range(300):
+        bench.step()
+    v_a, v_b = bench.v[WEIGHT_A, 1], bench.v[WEIGHT_B, 0]
+    for _ in range(300):
+        bench.step()
+    t = 300 * bench.dt
+    tension_a = 1.0 + 1.0 * (bench.v[WEIGHT_A, 1] - v_a) / t       # A is drawn up (+y)
+    tension_b = force_b_n - 1.0 * (bench.v[WEIGHT_B, 0] - v_b) / t
+    rope = (1.0 + force_b_n) / 2.0
+    assert tension_a == pytest.approx(rope, rel=0.02)
+    assert tension_b == pytest.approx(tension_a, rel=0.02)
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.3, 1.0])
@@ -609,14 +621,30 @@ def test_same_inputs_give_bit_identical_outputs():
 
 
 def test_net_size_comes_from_the_parameters():
+    """A 12 m net of 2 m mesh (issue #2): 7 x 7 nodes, 84 threads and 4 corner threads (of
+    the net's material), the threads' mass lumped into the nodes, and it deploys unchanged: stowed at the stowing
+    ratio's 0.1^2 of its area, it opens to over half of it in 6 s (0.55 measured; the
+    22 m net takes about 13 s), with its tethers through their rings."""
+    from tethered_net_sim.metrics import mouth_area_ratio
+
     sim = _sim("double", net__side_length_m=12.0, net__mesh_length_m=2.0,
                simulation__duration_s=6.0)
     with sim:
-        assert sim.net.nodes_per_side == 7
-        assert sim.net.n_net_nodes == 49
+        net = sim.net
+        assert net.nodes_per_side == 7
+        assert net.n_net_nodes == 49
         assert len(sim.nc_i) == 2 * 7 * 6 + 4
+        # the 84 threads of 2 m, and half of each corner thread at its net corner
+        sc = sim.scenario
+        mass_kg = sc.net.density_kg_m3 * np.pi * (
+            sc.net.thread_radius_m ** 2 * (2 * 7 * 6 * 2.0)
+            + 4 * 0.5 * sc.corner_masses.thread_radius_m ** 2 * sc.corner_masses.thread_length_m)
+        assert net.net_proper_mass_kg == pytest.approx(mass_kg, rel=1e-12)
+        assert net.masses_kg[:49].sum() == pytest.approx(mass_kg, rel=1e-12)
+        assert mouth_area_ratio(sim.x, net.perimeter_nodes, 12.0) == pytest.approx(0.01)
         sim.run(6.0)
         assert np.isfinite(sim.x).all()
+        assert mouth_area_ratio(sim.x, net.perimeter_nodes, 12.0) > 0.5
         assert sim.tether_lengths_m().min() > 0.0
 
 
@@ -654,6 +682,58 @@ def test_free_drum_bearing_drag_decays_the_rate_and_is_reported_as_torque():
                                                             rel=1e-9)
     assert bench.winch[K.W_OMEGA] == pytest.approx(-10.0 * np.exp(-2.0), rel=5e-3)
     assert bench.winch[K.W_TORQUE_OUT] > 0.0        # drag opposes paying out: reel-in sense
+
+
+DRUM_INERTIA = 1.25e-4                # kg m^2: the thesis drum, 0.5 m_w r_w^2
+
+
+def _motor(command_rad_s: float, *, torque_max_n_m: float = 50.0,
+           rate_max_rad_s: float = 200.0):
+    """The drum alone (no tether) in velocity mode, from rest."""
+    from _bench import ParticleBench
+
+    bench = ParticleBench(np.zeros((0, 16)), [1.0], 0.01)
+    bench.winch[K.W_INERTIA] = DRUM_INERTIA
+    bench.winch[K.W_MODE] = K.MODE_VELOCITY
+    bench.winch[K.W_TORQUE_MAX] = torque_max_n_m
+    bench.winch[K.W_OMEGA_MAX] = rate_max_rad_s
+    bench.winch[K.W_OMEGA_CMD] = command_rad_s
+    return bench
+
+
+def test_the_motor_torque_includes_the_drum_inertia():
+    """With no tether the motor's whole torque is the drum's inertia: I (w1 - w0) / h to
+    reach the commanded rate in one step (2.5 N m for 20 rad/s), then none to hold it. The
+    reeling-in balance below only sees the tension part."""
+    bench = _motor(20.0)
+    bench.step()
+    assert bench.winch[K.W_OMEGA] == 20.0
+    assert bench.winch[K.W_TORQUE_OUT] == pytest.approx(DRUM_INERTIA * 20.0 / bench.dt,
+                                                        rel=1e-12)
+    bench.step()
+    assert bench.winch[K.W_TORQUE_OUT] == 0.0
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_torque_limited_motor_accelerates_the_drum_at_its_limit(sign):
+    """A motor limited to 0.02 N m cannot reach 50 rad/s in a step, in either sense: it is
+    saturated, gives exactly its limit, and the drum's rate grows as tau t / I (16 rad/s
+    after 0.1 s; exact arithmetic, so 1e-9 only covers rounding)."""
+    bench = _motor(sign * 50.0, torque_max_n_m=0.02)
+    for _ in range(100):
+        bench.step()
+        assert bench.winch[K.W_SATURATED] == 1.0
+        assert bench.winch[K.W_TORQUE_OUT] == sign * 0.02
+    assert bench.winch[K.W_OMEGA] == pytest.approx(sign * 100 * bench.dt * 0.02 / DRUM_INERTIA,
+                                                   rel=1e-9)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_the_drum_rate_is_held_to_its_limit_both_ways(sign):
+    """A command of 300 rad/s reeling in or paying out, with a 200 rad/s drum: 200."""
+    bench = _motor(sign * 300.0, torque_max_n_m=1e6)
+    bench.step()
+    assert bench.winch[K.W_OMEGA] == sign * 200.0
 
 
 def test_a_ring_reeled_up_to_the_drum_stops_it_and_makes_no_energy():
