@@ -767,7 +767,7 @@ def _rewrite_schemas(src: Path, dst: Path, change) -> None:
 
 
 def test_a_recording_that_stops_early_says_what_it_cannot_decide(recording, tmp_path):
-    """The run's samples stop at 1.5 s of its 3 s (as a cut file, or a run stopped by a
+    """The run's samples stop at about 1.5 s of its 3 s (as a cut file, or a run stopped by a
     signal, leaves them): the report says what it covers, and containment, a closure that
     has not failed and a slip-off not seen are "not known", not verdicts of the whole run.
     Before, it reported "the law never entered a closure phase" for a run cut before it."""
@@ -776,17 +776,21 @@ def test_a_recording_that_stops_early_says_what_it_cannot_decide(recording, tmp_
     _rewrite(bag_path, early, keep=lambda topic, log_ns: log_ns <= 1_500_000_000
              and topic != "/truth/capture/verdicts")
     summary = bag_report(early, tmp_path / "report", plots=False)
-    assert summary["samples_s"] == [0.0, pytest.approx(1.5)]
-    assert summary["run_duration_s"] == DURATION_S
+    # (kept by log time, the recorder's clock on arrival, which may be a sample late)
+    start_s, end_s = summary["samples_s"]
+    assert start_s == 0.0 and 1.4 <= end_s <= 1.5
+    assert summary["run_duration_s"] == DURATION_S and summary["covers_whole_run"] is False
     v = summary["verdicts"]
     assert v["containment"]["passed"] is None
-    assert v["containment"]["evidence"].startswith("not known: the samples end at t = 1.50 s, "
-                                                   "before the run's end at 3.00 s")
+    assert v["containment"]["evidence"].startswith(f"not known: the samples end at t = "
+                                                   f"{end_s:.2f} s, before the run's end at "
+                                                   "3.00 s")
     assert v["closure"]["passed"] in (None, False) and v["slip_off"]["passed"] in (None, True)
     assert summary["verdicts_agree_with_recorded"] is None
-    assert "**The recording covers t = 0.00 to 1.50 s of the run's 3 s.**" in \
+    assert f"**The recording covers t = 0.00 to {end_s:.2f} s of the run's 3 s.**" in \
         (tmp_path / "report" / "summary.md").read_text()
     whole = bag_report(bag_path, tmp_path / "whole", plots=False)
+    assert whole["covers_whole_run"] is True
     assert "recording covers" not in (tmp_path / "whole" / "summary.md").read_text()
     assert whole["verdicts"]["containment"]["evidence"] != v["containment"]["evidence"]
 

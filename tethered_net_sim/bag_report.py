@@ -323,7 +323,8 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     # a recording that stops before the run's end (cut short, or a run stopped by a signal)
     end_s = float(series["time_s"][-1])
     run_end_s = scenario.simulation.duration_s
-    covers_whole_run = end_s >= run_end_s - 0.5 * scenario.simulation.output_interval_s
+    # (a run that does not end on a sample has its last one within an interval of its end)
+    covers_whole_run = end_s > run_end_s - scenario.simulation.output_interval_s + 1e-9
     if not covers_whole_run:
         verdicts = cut_short(verdicts, end_s, run_end_s)
     result = CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
@@ -339,6 +340,7 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
         "bag": shown(bag.path), "complete": bag.complete, "note": bag.note,
         "scenario": scenario.name, "version": meta.get("version"),
         "samples_s": [float(series["time_s"][0]), end_s], "run_duration_s": run_end_s,
+        "covers_whole_run": covers_whole_run,
         "messages": bag.counts,
         "deployment_indices": indices,
         "verdicts": verdicts.to_dict(), "figures": figures,
@@ -380,7 +382,7 @@ def _markdown(s: dict, written: list[Path]) -> str:
         lines += [f"Recorded by version {s['version']}; this is {__version__}: its series "
                   "may lack columns or mean other things.", ""]
     start_s, end_s = s["samples_s"]
-    if end_s < s["run_duration_s"] - 1e-9:
+    if not s["covers_whole_run"]:
         lines += [f"**The recording covers t = {start_s:.2f} to {end_s:.2f} s of the run's "
                   f"{s['run_duration_s']:g} s.** What needs the rest of the run is not known, "
                   "and every figure and index named for the end is at its last sample, "
