@@ -874,7 +874,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="turn a recording into verdicts, plots, CSVs and a "
                                       "markdown summary (no re-run)")
     p.add_argument("bag", help="MCAP recording")
-    p.add_argument("--out", default=None, help="output folder (default out/report/<bag stem>)")
+    p.add_argument("--out", default=None,
+                   help="output folder (default out/report/<bag stem>): new, empty, or an "
+                        "earlier report, which the new one replaces whole")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.set_defaults(func=cmd_report)
