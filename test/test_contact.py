@@ -3,6 +3,7 @@ on the target, and the station-keeping chaser."""
 from __future__ import annotations
 
 import math
+import types
 from pathlib import Path
 
 import numpy as np
@@ -529,3 +530,68 @@ def test_a_long_span_takes_its_deepest_test_point_as_a_full_scan_does():
         elif min(dists) >= r:
             assert span_lam[0, 0] == 0.0
     assert touched >= 20
+
+
+# --------------------------- target frames and contact energy (a mutation audit found untested)
+
+URDF = """<robot name="t"><link name="a">
+  <inertial><origin xyz="0.5 0 0" rpy="0 0 {yaw}"/><mass value="10"/>
+    <inertia ixx="1" iyy="2" izz="3"/></inertial>
+  <collision name="box"><origin xyz="1.5 0.25 0" rpy="0 0 0"/>
+    <geometry><box size="0.2 0.4 0.6"/></geometry></collision>
+  <collision name="ball"><origin xyz="0.5 0 0"/>
+    <geometry><sphere radius="0.1"/></geometry></collision>
+</link></robot>"""
+
+
+def test_collision_shapes_are_in_the_inertial_frame(tmp_path):
+    """The inertial frame sits at (0.5, 0, 0), turned 90 deg about z. The box's centre,
+    (1.5, 0.25, 0) in the link frame, is (1, 0.25, 0) from the CoM, which the inertial frame
+    sees as (0.25, -1, 0); taken back to the link frame it is the URDF's point again. Its
+    axes are the link's turned back by the yaw. Tolerance 1e-12: cos(pi/2) is 6e-17, not 0."""
+    path = tmp_path / "t.urdf"
+    path.write_text(URDF.format(yaw=math.pi / 2))
+    g = load_target_geometry(path)
+    box = g.shapes[0]
+    np.testing.assert_allclose(box[1:4], [0.25, -1.0, 0.0], atol=1e-12)
+    back = g.inertial_rotation @ box[1:4] + g.inertial_origin_m
+    np.testing.assert_allclose(back, [1.5, 0.25, 0.0], atol=1e-12)
+    np.testing.assert_allclose(box[4:13].reshape(3, 3), rpy_matrix(0, 0, -math.pi / 2),
+                               atol=1e-12)
+    np.testing.assert_allclose(g.shapes[1][1:4], 0.0, atol=1e-12)   # the ball at the CoM
+    # every shape lies within the bounding radius of the CoM (the contact solve skips points
+    # beyond it): each of the box's 8 corners, and no looser than centre + half-diagonal
+    rot, half = box[4:13].reshape(3, 3), box[13:16]
+    corners = [box[1:4] + rot @ (half * np.array(s)) for s in np.ndindex(2, 2, 2)
+               for s in [np.array(s) * 2 - 1]]
+    farthest = max(float(np.linalg.norm(c)) for c in corners)
+    assert farthest == pytest.approx(math.sqrt(1.1 ** 2 + 0.45 ** 2 + 0.3 ** 2), rel=1e-12)
+    assert farthest <= g.bounding_radius_m
+    assert g.bounding_radius_m <= math.hypot(1.0, 0.25) + math.sqrt(0.14) + 1e-12
+    assert g.min_feature_m == pytest.approx(0.2, rel=1e-12)
+
+
+@pytest.mark.parametrize("n_sub", [1, 4])
+def test_a_resting_contact_stores_half_k_d_squared_at_any_substep_count(n_sub):
+    """A 2 g node pushed onto the Zenit's main body by 1 N comes to rest at the depth
+    d = F / k (test_contact); the spring then holds 1/2 k d^2. energy_j's contact part reads
+    it from the last substep's multiplier, lambda = F h^2 with h = dt / substeps: the same
+    energy at 1 and at 4 substeps. rel 1e-6: the rest state after 3000 steps, as
+    test_contact's own depth check."""
+    g = load_target_geometry(ZENIT)
+    k_n, force = 1000.0, 1.0
+    bench = ParticleBench(g.shapes, [0.002], 0.01, bound_m=g.bounding_radius_m,
+                          sweep_m=0.25 * g.min_feature_m, stiffness=k_n, damping=1.0,
+                          n_sub=n_sub)
+    top = 1.95 + 0.01
+    bench.x[0] = [0.0, 1.5, top + 0.001]
+    bench.f_ext[0] = [0.0, 0.0, -force]
+    for _ in range(3000):
+        bench.step()
+    depth = top - bench.x[0, 2]
+    assert depth == pytest.approx(force / k_n, rel=1e-6)
+    sim_like = types.SimpleNamespace(target_geometry=g, n_substeps=n_sub, dt_s=bench.dt,
+                                     pool_n=bench.pool_n, ct_lam=bench.ct_lam,
+                                     span_lam=np.zeros((0, 4)), contact=bench.contact)
+    energy = Simulation._contact_strain_energy_j(sim_like)
+    assert energy == pytest.approx(0.5 * k_n * depth ** 2, rel=1e-6)

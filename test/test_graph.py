@@ -16,14 +16,16 @@ import time
 from pathlib import Path
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
 from controllers import Measurement, WinchCommand
-from tethered_net_sim.ros_interface import (CommandError, MeasurementAssembler, RefilledStatus,
+from tethered_net_sim.ros_interface import (MEASUREMENT_TOPICS, CommandError,
+                                            MeasurementAssembler, RefilledStatus,
                                             SensorMessages, chaser_measurement_from_odom,
                                             command_message, measurement_from_messages,
-                                            measurement_messages, parse_command, rotate,
-                                            status_message)
+                                            measurement_messages, parse_command,
+                                            parse_law_status, rotate, status_message)
 from tethered_net_sim.capture import run_capture
 from tethered_net_sim.capture_io import write_capture_outputs
 from tethered_net_sim.graph import DomainLease, compare_runs, graph_nodes, run_graph
@@ -551,3 +553,67 @@ def test_a_physics_node_stopped_by_sigint_keeps_the_run_so_far(tmp_path):
     assert report["verdicts"]["containment"]["passed"] is None   # not the run's verdict
     assert "not known" in report["verdicts"]["containment"]["evidence"]
     assert (out / "series.csv").stat().st_size > 0 and (out / "commands.csv").exists()
+
+
+# ------------------------------------------- wire parsing a mutation audit found untested
+
+Q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))     # a rotation of about 0.9 rad
+
+
+def _m(time_s=12.3):
+    return Measurement(time_s=time_s, tether_length_m=(40.1, 40.2), tether_rate_m_s=(0.5, 0.5),
+                       winch_angle_rad=-3.0, winch_rate_rad_s=1.25, winch_torque_n_m=0.7,
+                       chaser_position_m=(0.1, -0.2, 2.7),
+                       chaser_velocity_m_s=(1e-3, 2e-3, -5e-3),
+                       chaser_acceleration_m_s2=(1e-4, 3e-5, -2e-4))
+
+
+def test_the_acceleration_comes_back_in_the_world_frame():
+    """The accel topic carries a body-frame vector; the measurement a law gets is world-frame,
+    as headless. Two rotations by a unit quaternion in float64 cost a few ulps: 1e-12 of the
+    vector's size; a vector left in the body frame is off by ~|a| (0.9 rad here)."""
+    m = _m()
+    back = measurement_from_messages(*measurement_messages(m, 12_300_000_000, Q,
+                                                           (0.0, 0.0, 0.01)))
+    size = math.sqrt(sum(a * a for a in m.chaser_acceleration_m_s2))
+    assert back.chaser_acceleration_m_s2 == pytest.approx(m.chaser_acceleration_m_s2, rel=0,
+                                                          abs=1e-12 * size)
+
+
+def _status(values):
+    return status_message(1_000, "law", "winch", "", values)
+
+
+def test_a_law_status_without_a_true_or_false_closing_is_refused():
+    """The capture criteria key off `closing`: a status whose closing flag is missing or not
+    'true'/'false' is refused, not read as 'not closing'."""
+    assert parse_law_status(_status({"phase": "closure", "closing": True})).closing is True
+    assert parse_law_status(_status({"phase": "deploy", "closing": False})).closing is False
+    for values in ({"phase": "closure"}, {"phase": "closure", "closing": "yes"},
+                   {"phase": "closure", "closing": "True"}, {"closing": True}):
+        with pytest.raises(ValueError, match="closing"):
+            parse_law_status(_status(values))
+    with pytest.raises(ValueError, match="closing"):
+        parse_law_status(DiagnosticArray())                       # no status at all
+
+
+def test_a_newer_incomplete_bundle_survives_an_older_one_completing():
+    """Only bundles older than the one completed are dropped: the parts of a newer stamp that
+    arrived first are kept, so it completes with its remaining parts."""
+    asm = MeasurementAssembler()
+    # each call fills a fresh SensorMessages: three independent bundles
+    old = measurement_messages(_m(1.0), 1_000_000_000, Q, (0.0, 0.0, 0.0))
+    new = measurement_messages(_m(2.0), 2_000_000_000, Q, (0.0, 0.0, 0.0))
+    stale = measurement_messages(_m(0.5), 500_000_000, Q, (0.0, 0.0, 0.0))
+    assert asm.add(MEASUREMENT_TOPICS[0], stale[0]) is None
+    assert asm.add(MEASUREMENT_TOPICS[0], new[0]) is None          # newer, begun early
+    for topic, msg in zip(MEASUREMENT_TOPICS[:3], old[:3]):
+        assert asm.add(topic, msg) is None
+    ns, m = asm.add(MEASUREMENT_TOPICS[3], old[3])
+    assert ns == 1_000_000_000 and m.time_s == 1.0
+    assert asm.incomplete                                          # the newer one is kept
+    for topic, msg in zip(MEASUREMENT_TOPICS[1:3], new[1:3]):
+        assert asm.add(topic, msg) is None
+    ns, m = asm.add(MEASUREMENT_TOPICS[3], new[3])
+    assert ns == 2_000_000_000 and m.time_s == 2.0
+    assert not asm.incomplete                                      # the stale one went

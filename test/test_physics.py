@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from tethered_net_sim import kernels as K
+from tethered_net_sim.rigid_world import RigidWorld, pb
 from tethered_net_sim.scenario import load_scenario
 from tethered_net_sim.simulation import Simulation, energy_created_j
 
@@ -622,9 +623,9 @@ def test_same_inputs_give_bit_identical_outputs():
 
 def test_net_size_comes_from_the_parameters():
     """A 12 m net of 2 m mesh (issue #2): 7 x 7 nodes, 84 threads and 4 corner threads (of
-    the net's material), the threads' mass lumped into the nodes, and it deploys unchanged: stowed at the stowing
-    ratio's 0.1^2 of its area, it opens to over half of it in 6 s (0.55 measured; the
-    22 m net takes about 13 s), with its tethers through their rings."""
+    the net's material), the threads' mass lumped into the nodes, and it deploys unchanged:
+    stowed at the stowing ratio's 0.1^2 of its area, it opens to over half of it in 6 s
+    (0.55 measured; the 22 m net takes about 13 s), with its tethers through their rings."""
     from tethered_net_sim.metrics import mouth_area_ratio
 
     sim = _sim("double", net__side_length_m=12.0, net__mesh_length_m=2.0,
@@ -826,3 +827,107 @@ def test_the_tether_keeps_a_particle_per_section_while_a_ring_sits_at_the_drum()
                 assert sim.sp_rest[t, : n - 2].max() <= 0.25 + 1e-12
                 particles = int((sim.ch_pt[t, :n] >= sim.first_tether_particle).sum())
                 assert sim.tether_lengths_m()[t] / particles < 0.11
+
+
+# ---------------------- winch work, pay-out and holding a moving chaser (from a mutation audit)
+
+def test_the_motors_work_on_a_drum_without_tether_is_its_kinetic_energy():
+    """`none` (no tether): a motor limited to 1 mN m spins the drum up at a constant
+    torque, so its rate grows linearly and the work, torque times the step's mean rate, is
+    I w^2 / 2 to rounding (1e-9 relative over 1000 steps). A work summed with each step's end
+    rate is a step's worth too large: 1/1000."""
+    scenario = load_scenario("none", {"winch.mode": "velocity",
+                                      "winch.commanded_rate_rad_s": 100.0,
+                                      "winch.max_torque_n_m": 0.001,
+                                      "simulation.duration_s": 1.0})
+    with Simulation(scenario) as sim:
+        assert sim.n_tethers == 0
+        drum0 = sim.energy_j()["drum"]
+        sim.run(1.0)
+        reading = sim.winch_reading()
+        assert reading.saturated_fraction == 1.0 and reading.torque_n_m == 0.001
+        assert reading.rate_rad_s == pytest.approx(0.001 / scenario.winch.inertia_kg_m2,
+                                                   rel=1e-9)      # 8 rad/s after 1 s
+        assert sim.winch_work_j == pytest.approx(sim.energy_j()["drum"] - drum0, rel=1e-9)
+
+
+def _pay_out_one_section(payout, along_m_s):
+    """The double deployment at 2 s; the drum turned to give 1.7 sections of rest in the
+    anchor span, the tether's end section moving at `along_m_s` along the tether (away from
+    the drum when positive) plus a sideways 0.3 m/s. Returns what the topology update made."""
+    sim = Simulation(load_scenario("double", {"winch.payout_velocity": payout,
+                                              "simulation.duration_s": 3.0}))
+    sim.run(2.0)
+    t = 0
+    n = sim.ch_n[t]
+    anchor, q = sim.ch_pt[t, n - 1], sim.ch_pt[t, n - 2]
+    section = sim.cable[K.C_SECTION]
+    span_rest = sim.anchor_base[t] - sim.winch_radius_m * sim.winch[K.W_THETA]
+    sim.winch[K.W_THETA] -= (1.7 * section - span_rest) / sim.winch_radius_m
+    a_vel = np.array([[0.01, -0.02, 0.03]] * sim.n_tethers)
+    u = sim.x[q] - sim.x[anchor]
+    u /= np.linalg.norm(u)
+    side = np.array([0.3, 0.0, 0.0]) - 0.3 * u[0] * u
+    sim.v[q] = a_vel[0] + along_m_s * u + side
+    xa, xq = sim.x[anchor].copy(), sim.x[q].copy()
+    impulse = np.zeros((sim.n_tethers, 3))
+    status = K.update_topology(sim.x, sim.v, sim.w, sim.ch_pt, sim.ch_ring, sim.ch_cool,
+                               sim.ch_n, sim.sp_rest, sim.anchor_base, a_vel, impulse,
+                               sim.winch, sim.cable, sim.pool, sim.pool_n,
+                               sim.first_tether_particle)
+    assert status == K.OK and sim.ch_n[t] == n + 1
+    r = sim.ch_pt[t, n - 1]
+    out = dict(sim=sim, r=r, xa=xa, xq=xq, u=u, a_vel=a_vel[0], section=section)
+    return out
+
+
+def test_a_section_moving_back_towards_the_drum_is_paid_out_at_the_anchors_speed():
+    """`tether` rule, the tether's end moving 1.5 m/s towards the drum: material does not come
+    off a drum backwards, so the new section moves with the anchor alone (the clamp at 0),
+    not at -1.5 m/s along the tether. Exact to rounding (1e-12 m/s)."""
+    p = _pay_out_one_section("tether", -1.5)
+    with p["sim"] as sim:
+        np.testing.assert_allclose(sim.v[p["r"]], p["a_vel"], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("payout", ["chaser", "tether"])
+def test_the_new_section_is_placed_one_section_of_rest_from_the_old_end(payout):
+    """The new particle goes on the straight line from the anchor to the old end particle q,
+    with the new span r-q holding `section` of rest: it sits at the fraction section /
+    s_anchor of the way from q, so the new span is stretched as much as the anchor span
+    was, and the anchor span keeps s_anchor - section. 1e-12 m: rounding of one lerp."""
+    p = _pay_out_one_section(payout, 1.5)
+    with p["sim"] as sim:
+        t = 0
+        n = sim.ch_n[t]
+        xa, xq, s = p["xa"], p["xq"], p["section"]
+        s_anchor = 1.7 * s
+        expected = xq + (xa - xq) * (s / s_anchor)
+        np.testing.assert_allclose(sim.x[p["r"]], expected, rtol=0, atol=1e-12)
+        assert sim.sp_rest[t, n - 3] == s
+        assert sim.anchor_base[t] - sim.winch_radius_m * sim.winch[K.W_THETA] == \
+            pytest.approx(s_anchor - s, rel=1e-9)
+
+
+def test_a_moving_chaser_held_is_at_rest_where_it_was():
+    """A chaser drifting at 0.2 m/s, held: its velocity reads 0 at once and it stays put over
+    1 s of steps with no force. 1e-9 m: PyBullet's fixed constraint at maxForce 1e9 holds a
+    body at rest to round-off; a chaser still moving at 0.2 m/s would be 2e-4 m off after
+    one 1 ms step before the constraint caught it."""
+    world = RigidWorld(load_scenario("free"))
+    try:
+        pb.resetBaseVelocity(world.body, [0.1, 0.0, -0.2], [0.0, 0.0, 0.0],
+                             physicsClientId=world._client)
+        world.step((0.0, 0.0, 0.0), world.anchor_state()[0])
+        held_at = world.position_m
+        world.set_station_keeping(True)
+        assert world.station_keeping
+        np.testing.assert_array_equal(world.velocity_m_s, 0.0)
+        for _ in range(1000):
+            world.step((0.0, 0.0, 0.0), world.anchor_state()[0])
+        np.testing.assert_allclose(world.position_m, held_at, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(world.velocity_m_s, 0.0, rtol=0, atol=1e-9)
+        world.set_station_keeping(False)
+        assert not world.station_keeping
+    finally:
+        world.close()

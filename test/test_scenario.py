@@ -33,6 +33,8 @@ from tethered_net_sim.scenario import (
     scenario_from_dict,
     scenario_to_dict,
 )
+from controllers.config import (ControllerConfigError, GainStage, PDConfig, ProfileSegment,
+                                control_config_from_dict)
 
 PACKAGED_TARGET_DIR = scenario_module.TARGET_DIR  # before any test points it elsewhere
 PLACEHOLDER_URDF = '<?xml version="1.0"?>\n<robot name="placeholder"><link name="base"/></robot>\n'
@@ -819,3 +821,45 @@ def test_a_scenario_file_of_any_extension_reads_as_a_yaml_one(tmp_path):
 def test_a_directory_is_not_a_scenario(tmp_path):
     with pytest.raises(ScenarioError, match=r"is a directory, not a scenario file"):
         load_scenario(tmp_path)
+
+
+# ---------------------------------------------- refusals a mutation audit found untested
+
+def test_a_negative_release_time_is_refused():
+    """release_s: None holds to the end, a time >= 0 releases then; -0.5 s is neither (the
+    ROS node has its own check, which is not this one)."""
+    with pytest.raises(ControllerConfigError) as err:
+        control_config_from_dict({"law": "pd", "station_keeping": {"release_s": -0.5}})
+    assert err.value.key_path == "control.station_keeping.release_s"
+    assert "must be >= 0" in err.value.reason
+    assert control_config_from_dict(
+        {"law": "pd", "station_keeping": {"release_s": 0.0}}).station_keeping.release_s == 0.0
+
+
+def test_a_gain_stage_that_changes_no_gain_is_refused():
+    """A stage with a condition but no gain would fire and change nothing: refused."""
+    with pytest.raises(ControllerConfigError) as err:
+        GainStage(chaser_drop_m=0.25)
+    assert err.value.key_path == "kp_rad_s_per_n"
+    assert "at least one of" in err.value.reason
+
+
+def test_a_lead_in_segment_may_not_start_at_the_pd_start():
+    """The lead-in runs before the PD law takes over: a segment starting at pd_start_s
+    itself would never run; refused (strictly before)."""
+    lead_in = (ProfileSegment(0.0, "free"), ProfileSegment(10.0, "locked"))
+    assert PDConfig(lead_in=lead_in, pd_start_s=10.001).pd_start_s == 10.001
+    with pytest.raises(ControllerConfigError) as err:
+        PDConfig(lead_in=lead_in, pd_start_s=10.0)
+    assert err.value.key_path == "lead_in[1].start_s"
+    assert "must be < pd_start_s" in err.value.reason
+
+
+def test_a_station_keeping_period_off_the_time_step_is_refused():
+    """Both control periods must be whole time steps (the ROS graph keys ticks off stamps);
+    the law's period is tested elsewhere, the keeper's here: 0.1005 s at dt = 1 ms."""
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("gain_scheduled_station_keeping",
+                      {"control.station_keeping.period_s": 0.1005})
+    assert err.value.key_path == "control.station_keeping.period_s"
+    assert "whole number of time steps" in str(err.value)
