@@ -493,37 +493,47 @@ def test_a_resolved_transverse_wave_keeps_its_frequency(tension_n, implicit_turn
     assert ratio == pytest.approx((1 + wh ** 2) ** (-np.pi / wh), rel=0.02)
 
 
+def _pay_out_one_section(payout, along_m_s):
+    """The double deployment at 2 s; the drum turned to give 1.7 sections of rest in the
+    anchor span, the tether's end section moving at `along_m_s` along the tether (away from
+    the drum when positive) plus a sideways 0.3 m/s. Returns what the topology update made."""
+    sim = _sim("double", winch__payout_velocity=payout, simulation__duration_s=3.0)
+    sim.run(2.0)
+    t = 0
+    n = sim.ch_n[t]
+    anchor, q = sim.ch_pt[t, n - 1], sim.ch_pt[t, n - 2]
+    section = sim.cable[K.C_SECTION]
+    span_rest = sim.anchor_base[t] - sim.winch_radius_m * sim.winch[K.W_THETA]
+    sim.winch[K.W_THETA] -= (1.7 * section - span_rest) / sim.winch_radius_m
+    a_vel = np.array([[0.01, -0.02, 0.03]] * sim.n_tethers)
+    u = sim.x[q] - sim.x[anchor]
+    u /= np.linalg.norm(u)
+    side = np.array([0.3, 0.0, 0.0]) - 0.3 * u[0] * u
+    sim.v[q] = a_vel[0] + along_m_s * u + side
+    xa, xq = sim.x[anchor].copy(), sim.x[q].copy()
+    impulse = np.zeros((sim.n_tethers, 3))
+    status = K.update_topology(sim.x, sim.v, sim.w, sim.ch_pt, sim.ch_ring, sim.ch_cool,
+                               sim.ch_n, sim.sp_rest, sim.anchor_base, a_vel, impulse,
+                               sim.winch, sim.cable, sim.pool, sim.pool_n,
+                               sim.first_tether_particle)
+    if status != K.OK or sim.ch_n[t] != n + 1:
+        sim.close()
+        pytest.fail(f"no section paid out (status {status})")
+    return dict(sim=sim, r=sim.ch_pt[t, n - 1], xa=xa, xq=xq, u=u, a_vel=a_vel[0],
+                section=section, impulse=impulse[t])
+
+
 @pytest.mark.parametrize("payout", ["tether", "chaser"])
 def test_a_paid_out_section_starts_as_the_payout_rule_says(payout):
     """`tether`: the new section moves with the anchor plus the tether's speed along itself
     (material off a turning drum); `chaser`: with the anchor alone, so paying out adds no
     kinetic energy relative to the chaser. Either way the chaser gives the momentum."""
-    sim = _sim("double", winch__payout_velocity=payout, simulation__duration_s=3.0)
-    with sim:
-        sim.run(2.0)
-        t = 0
-        n = sim.ch_n[t]
-        anchor = sim.ch_pt[t, n - 1]
-        q = sim.ch_pt[t, n - 2]
-        # pay out enough rest length for one new section, and give the tether a speed
-        section = sim.cable[K.C_SECTION]
-        span_rest = sim.anchor_base[t] - sim.winch_radius_m * sim.winch[K.W_THETA]
-        sim.winch[K.W_THETA] -= (1.7 * section - span_rest) / sim.winch_radius_m
-        a_vel = np.array([[0.01, -0.02, 0.03]] * sim.n_tethers)
-        u = sim.x[q] - sim.x[anchor]
-        u /= np.linalg.norm(u)
-        sim.v[q] = a_vel[0] + 1.5 * u + np.array([0.3, 0.0, 0.0]) - 0.3 * u[0] * u
-        impulse = np.zeros((sim.n_tethers, 3))
-        status = K.update_topology(sim.x, sim.v, sim.w, sim.ch_pt, sim.ch_ring, sim.ch_cool,
-                                   sim.ch_n, sim.sp_rest, sim.anchor_base, a_vel, impulse,
-                                   sim.winch, sim.cable, sim.pool, sim.pool_n,
-                                   sim.first_tether_particle)
-        assert status == K.OK
-        assert sim.ch_n[t] == n + 1
-        r = sim.ch_pt[t, n - 1]
-        expected = a_vel[0] + (1.5 * u if payout == "tether" else 0.0)
-        np.testing.assert_allclose(sim.v[r], expected, atol=1e-12)
-        np.testing.assert_allclose(impulse[t], -sim.cable[K.C_MASS] * sim.v[r], atol=1e-15)
+    p = _pay_out_one_section(payout, 1.5)
+    with p["sim"] as sim:
+        expected = p["a_vel"] + (1.5 * p["u"] if payout == "tether" else 0.0)
+        np.testing.assert_allclose(sim.v[p["r"]], expected, atol=1e-12)
+        np.testing.assert_allclose(p["impulse"], -sim.cable[K.C_MASS] * sim.v[p["r"]],
+                                   atol=1e-15)
 
 
 @pytest.mark.parametrize("winch", ["free", "spool_out", "reel_in", "spool_out_tether_rule"])
@@ -849,36 +859,6 @@ def test_the_motors_work_on_a_drum_without_tether_is_its_kinetic_energy():
         assert reading.rate_rad_s == pytest.approx(0.001 / scenario.winch.inertia_kg_m2,
                                                    rel=1e-9)      # 8 rad/s after 1 s
         assert sim.winch_work_j == pytest.approx(sim.energy_j()["drum"] - drum0, rel=1e-9)
-
-
-def _pay_out_one_section(payout, along_m_s):
-    """The double deployment at 2 s; the drum turned to give 1.7 sections of rest in the
-    anchor span, the tether's end section moving at `along_m_s` along the tether (away from
-    the drum when positive) plus a sideways 0.3 m/s. Returns what the topology update made."""
-    sim = Simulation(load_scenario("double", {"winch.payout_velocity": payout,
-                                              "simulation.duration_s": 3.0}))
-    sim.run(2.0)
-    t = 0
-    n = sim.ch_n[t]
-    anchor, q = sim.ch_pt[t, n - 1], sim.ch_pt[t, n - 2]
-    section = sim.cable[K.C_SECTION]
-    span_rest = sim.anchor_base[t] - sim.winch_radius_m * sim.winch[K.W_THETA]
-    sim.winch[K.W_THETA] -= (1.7 * section - span_rest) / sim.winch_radius_m
-    a_vel = np.array([[0.01, -0.02, 0.03]] * sim.n_tethers)
-    u = sim.x[q] - sim.x[anchor]
-    u /= np.linalg.norm(u)
-    side = np.array([0.3, 0.0, 0.0]) - 0.3 * u[0] * u
-    sim.v[q] = a_vel[0] + along_m_s * u + side
-    xa, xq = sim.x[anchor].copy(), sim.x[q].copy()
-    impulse = np.zeros((sim.n_tethers, 3))
-    status = K.update_topology(sim.x, sim.v, sim.w, sim.ch_pt, sim.ch_ring, sim.ch_cool,
-                               sim.ch_n, sim.sp_rest, sim.anchor_base, a_vel, impulse,
-                               sim.winch, sim.cable, sim.pool, sim.pool_n,
-                               sim.first_tether_particle)
-    assert status == K.OK and sim.ch_n[t] == n + 1
-    r = sim.ch_pt[t, n - 1]
-    out = dict(sim=sim, r=r, xa=xa, xq=xq, u=u, a_vel=a_vel[0], section=section)
-    return out
 
 
 def test_a_section_moving_back_towards_the_drum_is_paid_out_at_the_anchors_speed():

@@ -463,29 +463,7 @@ def test_the_report_has_the_step_the_chaser_touched_the_target(tmp_path):
 def _copy_without(src: Path, dst: Path, topic: str) -> None:
     """The recording with one topic left out (as `ros2 bag record` of the others would give,
     or a recording cut before the end leaves the verdicts out), metadata kept."""
-    from mcap.writer import Writer
-
-    with src.open("rb") as fin, dst.open("wb") as fout:
-        reader = make_reader(fin)
-        header = reader.get_header()
-        writer = Writer(fout)
-        writer.start(profile=header.profile, library=header.library)
-        for record in reader.iter_metadata():
-            writer.add_metadata(record.name, record.metadata)
-        schemas, channels = {}, {}
-        for schema, channel, message in reader.iter_messages(log_time_order=True):
-            if channel.topic == topic:
-                continue
-            if schema.id not in schemas:
-                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
-                                                            schema.data)
-            if channel.id not in channels:
-                channels[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding, schemas[schema.id],
-                    channel.metadata)
-            writer.add_message(channels[channel.id], message.log_time, message.data,
-                               message.publish_time, message.sequence)
-        writer.finish()
+    _rewrite(src, dst, keep=lambda t, _: t != topic)
 
 
 def test_a_recording_without_the_verdicts_takes_first_contact_from_its_samples(tmp_path):
@@ -519,12 +497,12 @@ def test_a_recording_without_the_verdicts_takes_first_contact_from_its_samples(t
 
 # ------------------------------------------------------------ damaged and odd recordings
 def _rewrite(src: Path, dst: Path, *, data=None, metadata=None, extra_channels=(),
-             statistics: bool = True, keep=None) -> None:
+             statistics: bool = True, keep=None, schema=None) -> None:
     """``src`` written again record by record, as another writer or a damaged disk might
     leave it: ``data(topic, i, bytes)`` gives the i-th message's new bytes of a topic,
     ``keep(topic, log_ns)`` drops what it refuses, ``metadata`` replaces the records'
-    dicts by name, ``extra_channels`` adds (topic, schema name, encoding, schema text,
-    [(log_ns, bytes)])."""
+    dicts by name, ``schema(name, encoding, data)`` each schema's, ``extra_channels`` adds
+    (topic, schema name, encoding, schema text, [(log_ns, bytes)])."""
     from mcap.writer import Writer
 
     with src.open("rb") as fin, dst.open("wb") as fout:
@@ -535,15 +513,16 @@ def _rewrite(src: Path, dst: Path, *, data=None, metadata=None, extra_channels=(
         for record in reader.iter_metadata():
             writer.add_metadata(record.name, (metadata or {}).get(record.name, record.metadata))
         schemas, channels, index = {}, {}, {}
-        for schema, channel, message in reader.iter_messages(log_time_order=True):
+        for record_schema, channel, message in reader.iter_messages(log_time_order=True):
             if keep is not None and not keep(channel.topic, message.log_time):
                 continue
-            if schema.id not in schemas:
-                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
-                                                            schema.data)
+            if record_schema.id not in schemas:
+                fields = (record_schema.name, record_schema.encoding, record_schema.data)
+                schemas[record_schema.id] = writer.register_schema(
+                    *(fields if schema is None else schema(*fields)))
             if channel.id not in channels:
                 channels[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding, schemas[schema.id],
+                    channel.topic, channel.message_encoding, schemas[record_schema.id],
                     channel.metadata)
             i = index[channel.topic] = index.get(channel.topic, -1) + 1
             payload = message.data if data is None else data(channel.topic, i, message.data)
@@ -724,7 +703,7 @@ def test_a_definition_or_encoding_unlike_the_installed_type_is_not_decoded(recor
             if name == "sensor_msgs/msg/JointState" else (name, encoding, data)
 
     bad = tmp_path / "bad_schema.mcap"
-    _rewrite_schemas(bag_path, bad, rewrite_schema)
+    _rewrite(bag_path, bad, schema=rewrite_schema)
     bag = open_bag(bad)
     assert set(bag.unreadable) == {"/winch/joint_states", "/tether/joint_states",
                                    "/winch/joint_command"}
@@ -739,31 +718,6 @@ def test_a_definition_or_encoding_unlike_the_installed_type_is_not_decoded(recor
     out = subprocess.run([sys.executable, "-m", "tethered_net_sim.cli", "bag-info", str(bad)],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.count("UNREADABLE") == 3, out.stdout
-
-
-def _rewrite_schemas(src: Path, dst: Path, change) -> None:
-    """``src`` with each schema's (name, encoding, data) passed through ``change``."""
-    from mcap.writer import Writer
-
-    with src.open("rb") as fin, dst.open("wb") as fout:
-        reader = make_reader(fin)
-        header = reader.get_header()
-        writer = Writer(fout)
-        writer.start(profile=header.profile, library=header.library)
-        for record in reader.iter_metadata():
-            writer.add_metadata(record.name, record.metadata)
-        schemas, channels = {}, {}
-        for schema, channel, message in reader.iter_messages(log_time_order=True):
-            if schema.id not in schemas:
-                schemas[schema.id] = writer.register_schema(
-                    *change(schema.name, schema.encoding, schema.data))
-            if channel.id not in channels:
-                channels[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding, schemas[schema.id],
-                    channel.metadata)
-            writer.add_message(channels[channel.id], message.log_time, message.data,
-                               message.publish_time, message.sequence)
-        writer.finish()
 
 
 def test_a_recording_that_stops_early_says_what_it_cannot_decide(recording, tmp_path):
