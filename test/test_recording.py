@@ -749,7 +749,7 @@ def test_a_recording_that_stops_early_says_what_it_cannot_decide(recording, tmp_
     assert whole["verdicts"]["containment"]["evidence"] != v["containment"]["evidence"]
 
 
-def test_a_report_folder_is_replaced_whole_or_not_touched(recording, tmp_path):
+def test_a_report_folder_is_replaced_whole_or_not_touched(recording, tmp_path, monkeypatch):
     """A failing report leaves the earlier report as it was (before, it wrote some of its
     files over it and stopped); a folder of other files is refused, not written into; a
     failing report to a new folder leaves none."""
@@ -777,6 +777,26 @@ def test_a_report_folder_is_replaced_whole_or_not_touched(recording, tmp_path):
         bag_report(bad, tmp_path / "new" / "report", plots=False)
     assert not (tmp_path / "new" / "report").exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    # the working folder (or one above it) is not renamed away under the process
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    monkeypatch.chdir(empty)
+    for out in (Path("."), tmp_path):
+        with pytest.raises(OutputError, match="the working folder or one above it"):
+            bag_report(bag_path, out, plots=False)
+
+
+def test_a_file_name_that_is_not_utf8_is_reported_on(recording, tmp_path):
+    """A cut recording (its note names the file) under a name that is not UTF-8: the report
+    is written, the name shown with the odd byte escaped (before: UnicodeEncodeError after a
+    complete-looking summary.json)."""
+    _, bag_path, _, _ = recording
+    odd = Path(os.fsdecode(bytes(tmp_path) + b"/cut\xff.mcap"))
+    odd.write_bytes(bag_path.read_bytes()[:-200])
+    summary = bag_report(odd, tmp_path / "report", plots=False)
+    text = (tmp_path / "report" / "summary.md").read_text()
+    assert "cut\\xff.mcap" in text and "was not closed properly" in text
+    assert summary["bag"].endswith("cut\\xff.mcap")
 
 
 def test_replay_check_says_what_it_did_not_check(keeper_recording, tmp_path):

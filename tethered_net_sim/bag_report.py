@@ -180,6 +180,10 @@ def _write_csv(path: Path, header: list[str], rows: list[list]) -> Path:
 def check_report_dir(out: Path) -> None:
     """`OutputError` unless ``out`` is new, empty, or holds an earlier report only (which
     the new one replaces whole)."""
+    here = Path.cwd()
+    if out.resolve() == here or out.resolve() in here.parents:
+        raise OutputError(f"--out {shown(out)}: the working folder or one above it, which a "
+                          "report (written beside it, then renamed into place) cannot replace")
     if not out.exists():
         return
     if not out.is_dir():
@@ -205,7 +209,11 @@ def _put_in_place(tmp: Path, out: Path) -> None:
     if out.exists():
         old = out.with_name(f".{out.name}.old-{os.getpid()}")
         out.rename(old)
-        tmp.rename(out)
+        try:
+            tmp.rename(out)
+        except OSError:
+            old.rename(out)          # the earlier report back where it was
+            raise
         shutil.rmtree(old, ignore_errors=True)
     else:
         tmp.rename(out)
@@ -337,7 +345,7 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
                        "which the report needs") from None
     evaluated = {k: v["passed"] for k, v in verdicts.to_dict().items()}
     summary = {
-        "bag": shown(bag.path), "complete": bag.complete, "note": bag.note,
+        "bag": shown(bag.path), "complete": bag.complete, "note": shown(bag.note),
         "scenario": scenario.name, "version": meta.get("version"),
         "samples_s": [float(series["time_s"][0]), end_s], "run_duration_s": run_end_s,
         "covers_whole_run": covers_whole_run,
