@@ -574,6 +574,10 @@ def test_station_keeping_holds_the_spooling_limits_and_the_chaser(station_keepin
     f = r.figures()
     assert f["spool_rate_max_out_m_s"] <= 5.0 * 1.01
     assert f["spool_rate_max_in_m_s"] <= 2.0 * 1.01
+    # and the law does use them: the spool-out at 2.5 m/s, and the PD law's reel-in at its
+    # clamp (shipped: 5.00 and 2.00 m/s), so a figure stuck at 0 cannot pass the bounds
+    assert f["spool_rate_max_out_m_s"] >= 2.5 * 0.99
+    assert f["spool_rate_max_in_m_s"] >= 2.0 * 0.99
     stages = [t for t, label in r.events if label.startswith("gain_stage:")]
     held = [t for t, label in r.events if label == "station_keeping:on"]
     assert len(stages) == 3 and held

@@ -40,13 +40,67 @@ def test_deployment_plot(tmp_path):
     assert_png(out)
 
 
+def _capture_figures(monkeypatch) -> list:
+    """The figures the plot functions save, kept for their data."""
+    import tethered_net_sim.plots as plots
+
+    saved = []
+    save = plots._save
+
+    def keep(fig, path):
+        saved.append(fig)
+        return save(fig, path)
+    monkeypatch.setattr(plots, "_save", keep)
+    return saved
+
+
+def test_deployment_plot_draws_each_series_in_its_panel(tmp_path, monkeypatch):
+    """Fig 3.2's layout, checked on the data drawn, not only that a PNG came out: (a) rate,
+    (c) tension and (d) length of tether 0 against time, (b) area against distance, one
+    line per series with its name; the untethered series only in (b)."""
+    saved = _capture_figures(monkeypatch)
+    series = {"double": synthetic(tethers=2), "none": synthetic(tethers=0)}
+    series["double"]["tether0_rate_m_s"] = np.linspace(0.0, 3.0, 50)   # tell them apart
+    plot_deployment(series, tmp_path / "deployment.png")
+    (fig,) = saved
+    (ax_rate, ax_area), (ax_tension, ax_length) = np.reshape(fig.axes, (2, 2))
+
+    def line(ax, label):
+        (found,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
+        return found.get_xdata(), found.get_ydata()
+
+    d, n = series["double"], series["none"]
+    for ax, key in ((ax_rate, "tether0_rate_m_s"), (ax_tension, "tether0_max_tension_n"),
+                    (ax_length, "tether0_length_m")):
+        x, y = line(ax, "double")
+        assert np.array_equal(x, d["t_s"]) and np.array_equal(y, d[key])
+        assert [ln.get_label() for ln in ax.get_lines()] == ["double"]
+    for name, arrays in (("double", d), ("none", n)):
+        x, y = line(ax_area, name)
+        assert np.array_equal(x, arrays["distance_m"]) and np.array_equal(y, arrays["area_ratio"])
+    threshold = [ln for ln in ax_area.get_lines() if ln.get_label() == "threshold"]
+    assert len(threshold) == 1 and set(threshold[0].get_ydata()) == {0.8}
+
+
 def test_deployment_plot_without_any_tether(tmp_path):
     assert_png(plot_deployment({"none": synthetic(tethers=0)}, tmp_path / "sub" / "none.png"))
 
 
-def test_perimeter_tension_plot(tmp_path):
-    series = {"double": synthetic(), "single": synthetic(perimeter="ACE"), "none": synthetic(perimeter="")}
+def test_perimeter_tension_plot(tmp_path, monkeypatch):
+    """Fig 3.3: one panel per series, titled with its name, a line per point it has, with
+    that point's tension against time."""
+    saved = _capture_figures(monkeypatch)
+    series = {"double": synthetic(), "single": synthetic(perimeter="ACE"),
+              "none": synthetic(perimeter="")}
     assert_png(plot_perimeter_tension(series, tmp_path / "perimeter.png"))
+    (fig,) = saved
+    assert [ax.get_title(loc="left") for ax in fig.axes] == list(series)
+    for ax, (name, arrays) in zip(fig.axes, series.items()):
+        points = [k.split("_")[2] for k in arrays if k.startswith("perimeter_tension_")]
+        assert [ln.get_label() for ln in ax.get_lines()] == [f"point {p}" for p in points]
+        for ln, p in zip(ax.get_lines(), points):
+            assert np.array_equal(ln.get_xdata(), arrays["t_s"])
+            assert np.array_equal(ln.get_ydata(), arrays[f"perimeter_tension_{p}_n"])
 
 
 def test_malformed_series_names_the_series(tmp_path):
