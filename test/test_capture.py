@@ -734,6 +734,30 @@ def test_a_ring_reeled_up_to_the_drum_is_an_event_and_a_figure():
     assert np.nanmin(r.series["ring_at_drum_s"]) == at[0]
 
 
+def test_a_run_into_the_same_folder_leaves_no_earlier_file_beside_its_own(tmp_path, capsys):
+    """A run with plots, then one without, then an ensemble, into the same --out: each leaves
+    only its own files (before, the first run's plots stayed beside the second's series,
+    and the single run's files beside the ensemble's)."""
+    run = ["capture", "pd", "--duration", "0.2", "--quiet", "--out", str(tmp_path)]
+    assert main(run) == 0
+    assert (tmp_path / "pd" / "capture.png").exists()
+    assert main(run + ["--no-plots"]) == 0
+    assert sorted(p.name for p in (tmp_path / "pd").iterdir()) == [
+        "capture.json", "commands.csv", "series.csv"]
+    assert main(run + ["--ensemble", "2", "--no-plots"]) == 0
+    assert [p.name for p in (tmp_path / "pd").iterdir()] == ["ensemble.json"]
+    capsys.readouterr()
+
+
+def test_snapshot_times_past_the_end_are_warned_of(tmp_path, capsys):
+    """They are taken at the end (one panel), which --snapshots 30,45 on a 0.2 s run did
+    without a word."""
+    assert main(["capture", "pd", "--duration", "0.2", "--snapshots", "0.1,30,45", "--quiet",
+                 "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: pd: --snapshots 30, 45 s past the run's end (0.2 s): taken at the end" in err
+
+
 def test_a_capture_stopped_with_ctrl_c_keeps_the_run_so_far(tmp_path, capsys, monkeypatch):
     """A long run stopped early is not lost: `tnet capture` writes the series, commands and
     a capture.json (with `interrupted_at_s`) of what ran, then exits as interrupted (130).

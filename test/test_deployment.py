@@ -314,6 +314,11 @@ def test_a_run_that_stops_says_when_and_why_and_an_ensemble_keeps_it_as_a_sample
     (["deploy", "double", "--set", "winch.mass_kg=-1"], "winch.mass_kg"),
     (["deploy", "double", "--set", "tether.colour=red"], "tether.colour"),
     (["deploy", "double", "--set", "configuration=triple"], "configuration"),
+    (["deploy", "double", "--set", "net.damping_ratio=0.2", "--set", "net={side_length_m: 8}"],
+     "net.damping_ratio: given inside net, which is also given"),
+    (["deploy", "double", "--ensemble", "2001"], "2001 launches is more than 2000"),
+    (["deploy", "double", "--ensemble", "21", "--spread", "1e-3"],
+     "21 launches 0.001 apart change the corner speed by up to 0.01, more than 0.001"),
 ])
 def test_cli_bad_input_names_the_key(argv, message, capsys):
     assert main(argv + ["--quiet", "--no-plots"]) == 2

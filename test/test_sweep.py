@@ -33,6 +33,12 @@ def test_the_grid_is_the_product_of_the_axes_with_the_fixed_overrides_everywhere
     ([("net.damping_ratio", [])], {}, "no values"),
     ([("net.damping_ratio", [0.1, -1.0])], {}, "net.damping_ratio=-1.0"),
     ([("net.dampin_ratio", [0.1])], {}, "unknown key"),
+    # a parent's value would drop a child's without a word
+    ([("net.damping_ratio", [0.1])], {"net": {"damping_ratio": 0.2}},
+     "net.damping_ratio is inside net"),
+    # counted before a point is loaded: a 10,000-point typo is refused at once
+    ([("net.damping_ratio", [0.1] * 100), ("tether.damping_ratio", [0.1] * 100)], {},
+     "10000 grid points is more than"),
 ])
 def test_a_bad_grid_is_refused_before_anything_runs_naming_what_is_wrong(vary, fixed, words):
     with pytest.raises(ScenarioError, match=words.replace(".", r"\.")):
@@ -85,6 +91,16 @@ def test_a_run_that_stops_is_kept_as_a_stopped_sample(monkeypatch):
     assert first["stopped"] == [] and first["figures"]["peak_area_ratio"]["members"] == 1
     assert second["stopped"] == [{"launch_change": 0.0,
                                   "reason": "the tether particle pool is exhausted at t = 0.2 s"}]
+
+
+def test_a_target_that_does_not_load_is_refused_before_anything_runs(tmp_path):
+    """A malformed URDF at the last grid point: named now, not after the points before it
+    have run (and been lost with the sweep)."""
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot><link name='a'>")
+    with pytest.raises(ScenarioError, match=r"at the grid point target\.urdf=.*bad\.urdf.*"
+                       r"cannot read the target URDF"):
+        sweep.grid_points("pd", [("target.urdf", ["zenit2", str(bad)])], SHORT)
 
 
 def test_run_counts_and_jobs_are_checked():

@@ -47,8 +47,23 @@ def capture_report(result: CaptureResult) -> dict:
     return report
 
 
-def write_capture_outputs(result: CaptureResult, run_dir: Path, plots: bool = True) -> list[Path]:
+# every file `tnet` writes into a run's folder <out>/<name>/: a new run into the folder
+# takes out all of them first, so that no earlier run's file is left beside its own
+RUN_OUTPUTS = ("series.csv", "commands.csv", "capture.json", "capture.png", "snapshots.png",
+               "snapshot_sections.png", "indices.json", "deployment.png",
+               "perimeter_tension.png", "ensemble.json", "sweep.json", "sweep.png")
+
+
+def clear_run_outputs(run_dir: Path) -> Path:
+    """Make ``run_dir`` and take out what an earlier run wrote there (`RUN_OUTPUTS` only)."""
     run_dir.mkdir(parents=True, exist_ok=True)
+    for name in RUN_OUTPUTS:
+        (run_dir / name).unlink(missing_ok=True)
+    return run_dir
+
+
+def write_capture_outputs(result: CaptureResult, run_dir: Path, plots: bool = True) -> list[Path]:
+    clear_run_outputs(run_dir)
     written = [write_series_csv(result.series, run_dir / "series.csv"),
                write_commands_csv(result.commands, run_dir / "commands.csv")]
     report = capture_report(result)

@@ -140,6 +140,10 @@ def _overrides(args: argparse.Namespace) -> dict:
             raise ScenarioError("given both as --duration and as --set "
                                 "simulation.duration_s", "--duration")
         overrides["simulation.duration_s"] = args.duration
+    for key in overrides:               # a parent's value would drop its child's without a word
+        for other in overrides:
+            if other.startswith(key + "."):
+                raise ScenarioError(f"given inside {key}, which is also given", other)
     return overrides
 
 
@@ -176,7 +180,9 @@ def _deploy_one(job: tuple) -> object:
     with _target_errors():
         result = run_deployment(scenario, progress=_Progress(scenario.name,
                                                              enabled=progress_on))
-    run_dir = out_dir / scenario.name
+    from .capture_io import clear_run_outputs
+
+    run_dir = clear_run_outputs(out_dir / scenario.name)
     write_series_csv(result, run_dir / "series.csv")
     (run_dir / "indices.json").write_text(json.dumps(result.indices, indent=2) + "\n")
     if plots:
@@ -333,6 +339,14 @@ def cmd_capture(args: argparse.Namespace) -> int:
             return _ensembles(args, scenarios, out_dir, run_capture_ensemble, "capture")
     progress_on = not args.quiet and args.jobs == 1
     snapshots = DEFAULT_SNAPSHOTS_S if args.snapshots is None else args.snapshots
+    if args.snapshots is not None:      # (the default's late ones are taken at the end)
+        for scenario in scenarios:
+            late = [t for t in snapshots if t > scenario.simulation.duration_s]
+            if late:
+                print(f"tnet: warning: {scenario.name}: --snapshots "
+                      f"{', '.join(f'{t:g}' for t in late)} s past the run's end "
+                      f"({scenario.simulation.duration_s:g} s): taken at the end",
+                      file=sys.stderr)
     done = _each(args.jobs, _capture_one, [(scenario, out_dir, snapshots,
                                             not args.no_plots, progress_on, args.jobs == 1)
                                            for scenario in scenarios],
@@ -391,8 +405,9 @@ def _ensembles(args: argparse.Namespace, scenarios: list, out_dir: Path, runner,
             else:
                 result = runner(scenario, args.ensemble, args.spread, progress_for=progress_for)
         report = result.summary()
-        run_dir = out_dir / scenario.name
-        run_dir.mkdir(parents=True, exist_ok=True)
+        from .capture_io import clear_run_outputs
+
+        run_dir = clear_run_outputs(out_dir / scenario.name)
         (run_dir / "ensemble.json").write_text(json.dumps(report, indent=2) + "\n")
         summary[scenario.name] = report
         if not args.json:
@@ -544,7 +559,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     report = {"scenario": points[0].scenario.name, "varied": [k for k, _ in vary],
               "fixed": fixed, "launches_per_point": members,
               "spread": args.spread, **sweep_report(points, results)}
-    run_dir = _output_dir(str(out_root / points[0].scenario.name))
+    from .capture_io import clear_run_outputs
+
+    run_dir = clear_run_outputs(_output_dir(str(out_root / points[0].scenario.name)))
     (run_dir / "sweep.json").write_text(json.dumps(report, indent=2) + "\n")
     unknown = [f for f in figures if all(f not in p["figures"] for p in report["points"])]
     if unknown:       # after the runs are saved: a typo here loses nothing

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 #: largest relative change a member's launch may get: beyond it the members are different
 #: launches, not samples of one
 MAX_SPREAD = 1e-3
+MAX_MEMBERS = 2000           # launches of one ensemble (a sweep's runs in all: sweep.MAX_RUNS)
 
 #: the deployment indices an ensemble summarises (with every tether's length, tension and
 #: spool-rate index); the others are parameters, the same in every member
@@ -55,6 +56,13 @@ def member_scenarios(scenario: Scenario, members: int, spread: float
     if not (isinstance(spread, (int, float)) and 0.0 < spread <= MAX_SPREAD):
         raise ScenarioError(f"the launch spread must be in (0, {MAX_SPREAD:g}] (a relative "
                             f"change of the corner speed), got {spread!r}", "--spread")
+    if members > MAX_MEMBERS:
+        raise ScenarioError(f"{members} launches is more than {MAX_MEMBERS}", "--ensemble")
+    widest = max(abs(o) for o in launch_offsets(members, spread))
+    if widest > MAX_SPREAD:
+        raise ScenarioError(f"{members} launches {spread:g} apart change the corner speed by "
+                            f"up to {widest:g}, more than {MAX_SPREAD:g}: give a smaller "
+                            "--spread or fewer launches", "--spread")
     ic = scenario.initial_conditions
     for offset in launch_offsets(members, spread):
         yield offset, (scenario if offset == 0.0 else dataclasses.replace(

@@ -15,6 +15,7 @@ wall time: member k of a point gives the same final state as `run_capture` (or
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -57,6 +58,15 @@ def grid_points(name: str, vary: Sequence[tuple[str, Sequence[object]]],
     for key, values in vary:
         if len(values) == 0:
             raise ScenarioError(f"{key}: no values to vary over", "--vary")
+    for key in [*keys, *fixed]:
+        for other in [*keys, *fixed]:
+            if other.startswith(key + "."):      # the parent's value would drop the child's
+                raise ScenarioError(f"{other} is inside {key}, which is also given",
+                                    "--vary")
+    n_points = math.prod(len(values) for _, values in vary)
+    if n_points > MAX_RUNS:          # before loading them (a typo could take minutes)
+        raise ScenarioError(f"{n_points} grid points is more than the {MAX_RUNS} runs a "
+                            "sweep may take", "--vary")
     load_scenario(name, fixed)      # the scenario itself and the fixed overrides, named as such
     points = []
     for combo in itertools.product(*(values for _, values in vary)):
@@ -67,6 +77,21 @@ def grid_points(name: str, vary: Sequence[tuple[str, Sequence[object]]],
             at = ", ".join(f"{k}={v!r}" for k, v in values.items())
             raise ScenarioError(f"at the grid point {at}: {exc}", "--vary") from None
         points.append(SweepPoint(values, scenario))
+    # each target once, now: a URDF that does not load would otherwise end the sweep at its
+    # point, with the runs before it lost
+    from .target_model import TargetModelError, load_target_geometry
+
+    seen = set()
+    for point in points:
+        target = point.scenario.target
+        if target is None or target.urdf_path() in seen:
+            continue
+        seen.add(target.urdf_path())
+        try:
+            load_target_geometry(target.urdf_path())
+        except (TargetModelError, OSError) as exc:
+            at = ", ".join(f"{k}={v!r}" for k, v in point.values.items())
+            raise ScenarioError(f"at the grid point {at}: {exc}", "target.urdf") from None
     return points
 
 

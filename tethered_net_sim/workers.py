@@ -8,12 +8,19 @@ reason (Ctrl-C, SIGTERM, an error) terminates them.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 from collections.abc import Callable, Sequence
 
 
 def _indexed(job: tuple) -> tuple:
     work, k, item = job
     return k, work(item)
+
+
+def _leave_sigint_to_the_parent() -> None:
+    """A worker ignores Ctrl-C (which the terminal sends to every process of the group): the
+    parent stops the pool, and the workers print no tracebacks of their own."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_each(work: Callable[[object], object], items: Sequence, jobs: int = 1,
@@ -30,7 +37,9 @@ def run_each(work: Callable[[object], object], items: Sequence, jobs: int = 1,
             if on_done is not None:
                 on_done(k, k + 1, out[k])
         return out
-    with multiprocessing.get_context("spawn").Pool(min(jobs, len(items))) as pool:
+    with multiprocessing.get_context("spawn").Pool(min(jobs, len(items)),
+                                                   initializer=_leave_sigint_to_the_parent
+                                                   ) as pool:
         for done, (k, value) in enumerate(pool.imap_unordered(
                 _indexed, [(work, k, item) for k, item in enumerate(items)]), start=1):
             out[k] = value
