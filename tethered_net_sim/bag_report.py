@@ -10,6 +10,7 @@ the ones the physics node published at the end of the run.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import json
@@ -204,6 +205,16 @@ def check_report_dir(out: Path) -> None:
                           + "; give a new or empty folder, or one with an earlier report")
 
 
+@contextlib.contextmanager
+def _columns_of(bag):
+    """A column the recorded series lacks, asked for inside: `BagError` naming it."""
+    try:
+        yield
+    except KeyError as err:
+        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} holds no {err.args[0]}, "
+                       "which the report needs") from None
+
+
 def _put_in_place(tmp: Path, out: Path) -> None:
     """The finished report folder ``tmp`` becomes ``out``, replacing an earlier report."""
     if out.exists():
@@ -319,12 +330,9 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     events.sort(key=lambda e: e[0])
     geometry = load_target_geometry(scenario.target.urdf_path()) \
         if scenario.target is not None else None
-    try:
+    with _columns_of(bag):
         verdicts = evaluate_capture(series, first_contact, scenario, geometry)
         indices = deployment_indices(series, scenario)
-    except KeyError as err:
-        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} holds no {err.args[0]}, "
-                       "which the report needs") from None
     if sampled_contact:
         verdicts = dataclasses.replace(verdicts, first_contact=_sampled_contact_verdict(
             first_contact, series))
@@ -338,11 +346,8 @@ def bag_report(bag_path: str | Path, out_dir: str | Path, plots: bool = True) ->
     result = CaptureResult(scenario=scenario, series=series, events=events, verdicts=verdicts,
                            snapshots=[], first_contact_time_s=first_contact,
                            target_geometry=geometry)
-    try:
+    with _columns_of(bag):
         figures = result.figures()
-    except KeyError as err:
-        raise BagError(f"{shown(bag.path)}: {TOPIC_TRUTH_METRICS} holds no {err.args[0]}, "
-                       "which the report needs") from None
     evaluated = {k: v["passed"] for k, v in verdicts.to_dict().items()}
     summary = {
         "bag": shown(bag.path), "complete": bag.complete, "note": shown(bag.note),

@@ -140,11 +140,7 @@ def _overrides(args: argparse.Namespace) -> dict:
             raise ScenarioError("given both as --duration and as --set "
                                 "simulation.duration_s", "--duration")
         overrides["simulation.duration_s"] = args.duration
-    for key in overrides:               # a parent's value would drop its child's without a word
-        for other in overrides:
-            if other.startswith(key + "."):
-                raise ScenarioError(f"given inside {key}, which is also given", other)
-    return overrides
+    return overrides          # (a key inside another given one: refused by load_scenario)
 
 
 def _output_dir(text: str, flag: str = "--out") -> Path:

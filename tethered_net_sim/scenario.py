@@ -905,7 +905,22 @@ def _resolve_path(name_or_path: str | Path) -> Path:
     )
 
 
+def nested_override(keys) -> tuple[str, str] | None:
+    """(parent, child) of two dotted keys one of which lies inside the other
+    (``net`` and ``net.damping_ratio``), or None: given together, the parent's value would
+    drop the child's without a word."""
+    keys = [str(k) for k in keys]
+    for parent in keys:
+        for child in keys:
+            if child.startswith(parent + "."):
+                return parent, child
+    return None
+
+
 def _apply_overrides(data: Any, overrides: Mapping[str, object], source: str) -> dict[str, Any]:
+    nested = nested_override(overrides)
+    if nested is not None:
+        raise ScenarioError(f"given inside {nested[0]}, which is also given", nested[1])
     if data is None:
         data = {}
     if not isinstance(data, Mapping):

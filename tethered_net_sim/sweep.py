@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from .ensemble import (EnsembleResult, deployment_figures, member_record, member_scenarios,
                        stopped_record)
 from .errors import SimulationError
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError, load_scenario, nested_override
 from .workers import run_each
 
 #: most grid points x members a sweep may run (a typo in a range should not start 10,000 runs)
@@ -58,11 +58,10 @@ def grid_points(name: str, vary: Sequence[tuple[str, Sequence[object]]],
     for key, values in vary:
         if len(values) == 0:
             raise ScenarioError(f"{key}: no values to vary over", "--vary")
-    for key in [*keys, *fixed]:
-        for other in [*keys, *fixed]:
-            if other.startswith(key + "."):      # the parent's value would drop the child's
-                raise ScenarioError(f"{other} is inside {key}, which is also given",
-                                    "--vary")
+    nested = nested_override([*keys, *fixed])
+    if nested is not None:          # named before a point is loaded, as varied or set
+        raise ScenarioError(f"{nested[1]} is inside {nested[0]}, which is also given",
+                            "--vary")
     n_points = math.prod(len(values) for _, values in vary)
     if n_points > MAX_RUNS:          # before loading them (a typo could take minutes)
         raise ScenarioError(f"{n_points} grid points is more than the {MAX_RUNS} runs a "
